@@ -1,0 +1,307 @@
+"""Model-level numba kernels: one update or prediction over all outputs and RFs.
+
+State arrays (owned by :class:`agents.lwpr.model.LWPR`):
+
+- ``F``: ``(n_out, capacity, stride)`` packed RF rows (:mod:`agents.lwpr.layout`);
+- ``counts``: ``(2, n_out)`` int64, number of RFs and number of pruned RFs per output;
+- ``stats``: ``(1 + 2 n_in,)`` number of updates, mean and variance of the raw inputs;
+- ``metric``: ``(3, n_in * n_in)`` initial D, its factor M and the initial learning rates;
+- ``prm``: numeric parameter vector (slots ``PRM_*`` of :mod:`agents.lwpr.rf`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from agents.lwpr.rf import (
+    ALPHA,
+    BETA,
+    BETA0,
+    D,
+    LAMBDA,
+    M,
+    MEAN_X,
+    N_DATA,
+    N_REG,
+    P,
+    PRM_DIAG_ONLY,
+    PRM_FINAL_LAMBDA,
+    PRM_KERNEL,
+    PRM_MAX_RFS,
+    PRM_TAU_LAMBDA,
+    PRM_UPDATE_D,
+    PRM_W_GEN,
+    PRM_W_PRUNE,
+    SSP,
+    SSS2,
+    SSX,
+    SSY,
+    SUM_ECV2,
+    SUM_W,
+    SXY,
+    TRUST,
+    U,
+    VAR_X,
+    W,
+    WS_ECV,
+    WS_S,
+    WS_XMZ,
+    WS_XN,
+    WS_XRES,
+    WS_XU,
+    WS_YRES,
+    WS_YTARGET,
+    activation,
+    check_add_projection,
+    init_rf,
+    project,
+    update_distance_metric,
+    update_means,
+    update_regression,
+)
+
+ERR_X = -1
+ERR_Y = -2
+UPDATE_CUTOFF = 0.001  # an RF is updated only where its weight exceeds this
+
+
+@njit(cache=True)
+def all_finite(v):
+    for i in range(v.shape[0]):
+        if not math.isfinite(v[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _update_output(Fd, nk, off, n, xn, yn, prm, ws):
+    """Update all RFs of one output; returns (prediction, w_max, ind_max, w_sec, ind_sec)."""
+    diag = prm[PRM_DIAG_ONLY] != 0.0
+    kernel = int(prm[PRM_KERNEL])
+    upd_d = prm[PRM_UPDATE_D] != 0.0
+    tau = prm[PRM_TAU_LAMBDA]
+    fin = prm[PRM_FINAL_LAMBDA]
+    w_max = 0.0
+    w_sec = 0.0
+    ind_max = -1
+    ind_sec = -1
+    yp = 0.0
+    sum_w = 0.0
+    xmz = ws[WS_XMZ]
+    for k in range(nk):
+        row = Fd[k]
+        w, dwdq, ddwdqdq = activation(row, off, n, xn, diag, kernel)
+        if w > w_sec:
+            if w > w_max:
+                ind_sec = ind_max
+                w_sec = w_max
+                ind_max = k
+                w_max = w
+            else:
+                ind_sec = k
+                w_sec = w
+        if w <= UPDATE_CUTOFF:
+            row[off[W]] = 0.0
+            continue
+        row[off[W]] = w
+        ymz = update_means(row, off, n, xn, yn, w, xmz)
+        yp_k, e_cv, e = update_regression(row, off, n, xmz, ymz, w, ws[WS_XRES], ws[WS_YRES],
+                                          ws[WS_ECV], ws[WS_YTARGET], ws[WS_XU])
+        if row[off[TRUST]] != 0.0:
+            yp += w * yp_k
+            sum_w += w
+        if upd_d:
+            update_distance_metric(row, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws)
+        check_add_projection(row, off, n, prm)
+        for i in range(int(row[off[N_REG]])):
+            lam = row[off[LAMBDA] + i]
+            row[off[N_DATA] + i] = row[off[N_DATA] + i] * lam + 1.0
+            row[off[LAMBDA] + i] = tau * lam + fin * (1.0 - tau)
+    if sum_w > 0.0:
+        yp /= sum_w
+    return yp, w_max, ind_max, w_sec, ind_sec
+
+
+@njit(cache=True)
+def _trace_d(row, off, n):
+    t = 0.0
+    for i in range(n):
+        t += row[off[D] + i * n + i]
+    return t
+
+
+@njit(cache=True)
+def update(F, counts, stats, off, x, y, norm_in, norm_out, prm, metric, ws, yp_out):
+    """One training point (x, y) for all outputs: RF updates, creation and pruning.
+
+    Checks x and y before changing anything and returns ``ERR_X``/``ERR_Y`` if one is not
+    finite. Otherwise returns the largest number of RFs of any output afterwards. The caller
+    guarantees room for one more RF per output.
+    """
+    n = x.shape[0]
+    if not all_finite(x):
+        return ERR_X
+    if not all_finite(y):
+        return ERR_Y
+    # model statistics of the raw inputs
+    nd = stats[0]
+    inv = 1.0 / (nd + 1.0)
+    for i in range(n):
+        mx = (stats[1 + i] * nd + x[i]) * inv
+        stats[1 + i] = mx
+        d = x[i] - mx
+        stats[1 + n + i] = (stats[1 + n + i] * nd + d * d) * inv
+    stats[0] = nd + 1.0
+    xn = ws[WS_XN]
+    for i in range(n):
+        xn[i] = x[i] / norm_in[i]
+    w_gen = prm[PRM_W_GEN]
+    max_rfs = prm[PRM_MAX_RFS]
+    most = 0
+    nn = n * n
+    for d in range(y.shape[0]):
+        yn = y[d] / norm_out[d]
+        nk = counts[0, d]
+        yp, w_max, ind_max, w_sec, ind_sec = _update_output(F[d], nk, off, n, xn, yn, prm, ws)
+        yp_out[d] = yp * norm_out[d]
+        if w_max <= w_gen:
+            if max_rfs < 0.0 or nk < max_rfs:
+                new = F[d, nk]
+                if w_max > 0.1 * w_gen and F[d, ind_max, off[TRUST]] != 0.0:
+                    # the new RF inherits the closest RF's metric and learning rates
+                    t = F[d, ind_max]
+                    init_rf(new, off, n, xn, t[off[BETA0]], int(t[off[N_REG]]),
+                            t[off[D] : off[D] + nn], t[off[M] : off[M] + nn],
+                            t[off[ALPHA] : off[ALPHA] + nn], prm)
+                else:
+                    init_rf(new, off, n, xn, yn, 2 if n > 1 else 1, metric[0], metric[1],
+                            metric[2], prm)
+                counts[0, d] = nk + 1
+        elif w_sec > prm[PRM_W_PRUNE]:
+            # paper (Section 3): of two overlapping RFs the one with the smaller receptive
+            # field, i.e. the larger trace(D), is pruned
+            tr_max = _trace_d(F[d, ind_max], off, n)
+            tr_sec = _trace_d(F[d, ind_sec], off, n)
+            prune = ind_max if tr_max > tr_sec else ind_sec
+            last = nk - 1
+            if prune < last:
+                F[d, prune, :] = F[d, last, :]
+            counts[0, d] = nk - 1
+            counts[1, d] += 1
+        most = max(most, counts[0, d])
+    return most
+
+
+@njit(cache=True)
+def _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
+    """Prediction (11) of one output with its confidence (predictive standard deviation)."""
+    xc = ws[WS_XMZ]
+    xu = ws[WS_XU]
+    s = ws[WS_S]
+    sum_w = 0.0
+    sum_wy = 0.0
+    sum_wyy = 0.0
+    sum_conf = 0.0
+    for k in range(nk):
+        row = Fd[k]
+        w = activation(row, off, n, xn, diag, kernel)[0]
+        if w <= cutoff or row[off[TRUST]] == 0.0:
+            continue
+        nr = int(row[off[N_REG]])
+        if row[off[N_DATA] + nr - 1] <= 2.0 * n:
+            nr -= 1
+        for i in range(n):
+            xc[i] = xn[i] - row[off[MEAN_X] + i]
+        project(row, off, n, nr, xc, xu, s)
+        yk = row[off[BETA0]]
+        sig2 = 0.0
+        for i in range(nr):
+            yk += s[i] * row[off[BETA] + i]
+            if with_conf:
+                sig2 += s[i] * s[i] / row[off[SSS2] + i]
+        if with_conf:
+            sig2 = (row[off[SUM_ECV2] + nr - 1] / (row[off[SUM_W] + nr - 1] - row[off[SSP]])
+                    * (1.0 + w * sig2))
+            sum_wyy += w * yk * yk
+            sum_conf += w * sig2
+        sum_wy += w * yk
+        sum_w += w
+    if sum_w <= 0.0:
+        return 0.0, math.inf
+    y = sum_wy / sum_w
+    conf = math.sqrt(abs(sum_conf + sum_wyy - sum_wy * y)) / sum_w if with_conf else 0.0
+    return y, conf
+
+
+@njit(cache=True)
+def predict(F, counts, off, x, norm_in, norm_out, prm, cutoff, with_conf, ws, y_out, conf_out):
+    """Prediction of all outputs at ``x``; returns ``ERR_X`` if x is not finite, else 0."""
+    n = x.shape[0]
+    if not all_finite(x):
+        return ERR_X
+    xn = ws[WS_XN]
+    for i in range(n):
+        xn[i] = x[i] / norm_in[i]
+    diag = prm[PRM_DIAG_ONLY] != 0.0
+    kernel = int(prm[PRM_KERNEL])
+    for d in range(y_out.shape[0]):
+        y, c = _predict_output(F[d], counts[0, d], off, n, xn, cutoff, diag, kernel, with_conf,
+                               ws)
+        y_out[d] = y * norm_out[d]
+        conf_out[d] = c * norm_out[d]
+    return 0
+
+
+@njit(cache=True)
+def predict_many(F, counts, off, X, norm_in, norm_out, prm, cutoff, with_conf, ws, Y, C):
+    """Row-wise :func:`predict` of ``X`` into ``Y`` and ``C``."""
+    for t in range(X.shape[0]):
+        predict(F, counts, off, X[t], norm_in, norm_out, prm, cutoff, with_conf, ws, Y[t], C[t])
+
+
+@njit(cache=True)
+def max_weights(F, counts, off, x, norm_in, prm, ws, out):
+    """Largest activation (10) of each output's RFs at ``x``."""
+    n = x.shape[0]
+    xn = ws[WS_XN]
+    for i in range(n):
+        xn[i] = x[i] / norm_in[i]
+    diag = prm[PRM_DIAG_ONLY] != 0.0
+    kernel = int(prm[PRM_KERNEL])
+    for d in range(out.shape[0]):
+        wm = 0.0
+        for k in range(counts[0, d]):
+            wm = max(wm, activation(F[d, k], off, n, xn, diag, kernel)[0])
+        out[d] = wm
+
+
+@njit(cache=True)
+def init_prior_rf(row, off, n, xn, beta0, slopes, weight, metric, prm):
+    """RF that reproduces the linearised prior ``beta0 + slopes . (x - xn)`` (Algorithm 1).
+
+    Its PLS state has ``n`` projections along the input axes (sign-aligned with the slopes),
+    regression coefficients ``|slopes|`` and the sufficient statistics that ``weight``
+    pseudo-points spread with the kernel's variance ``1 / D_kk`` along each axis would give.
+    With ``weight > 2 n`` it is trustworthy and uses all projections at once; real data then
+    refine it like any RF (the pseudo-points are forgotten at the rate lambda).
+    """
+    init_rf(row, off, n, xn, beta0, n, metric[0], metric[1], metric[2], prm)
+    for k in range(n):
+        sgn = 1.0 if slopes[k] >= 0.0 else -1.0
+        kk = k * n + k
+        ss2 = weight / row[off[D] + kk]
+        row[off[U] + kk] = sgn
+        row[off[P] + kk] = sgn
+        row[off[SSS2] + k] = ss2
+        row[off[SSY] + k] = abs(slopes[k]) * ss2
+        row[off[BETA] + k] = abs(slopes[k])
+        row[off[SSX] + kk] = sgn * ss2
+        row[off[SXY] + kk] = slopes[k] * ss2
+        row[off[SUM_W] + k] = weight
+        row[off[N_DATA] + k] = weight
+        row[off[MEAN_X] + k] = xn[k]
+        row[off[VAR_X] + k] = 1.0 / row[off[D] + kk]
+    row[off[TRUST]] = 1.0

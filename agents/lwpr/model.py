@@ -1,0 +1,275 @@
+"""The LWPR learner: per-output sets of locally linear PLS models (receptive fields)."""
+
+from __future__ import annotations
+
+import copy as _copy
+import os
+from typing import Any, Literal, overload
+
+import numpy as np
+
+from agents.lwpr import io, kernels, layout, rf
+from agents.lwpr.params import LWPRParams, metric_arrays, norm_vector
+from agents.lwpr.prior import PriorFn, PriorJacobianFn, linearise
+
+_INITIAL_CAPACITY = 16
+
+
+class LWPR:
+    """Locally Weighted Projection Regression (Vijayakumar, D'Souza & Schaal 2005).
+
+    Each output has its own set of receptive fields (RFs). An RF ``k`` is a local linear model
+    (9) fitted by incremental partial least squares with forgetting, weighted by the Gaussian
+    (or bisquare) kernel (10) ``w_k = exp(-0.5 (x - c_k)^T D_k (x - c_k))``; the prediction is
+    the weighted mean (11) of the local predictions. ``D_k = M_k^T M_k`` is learned by
+    stochastic gradient descent (12) on the penalised leave-one-out cost (13). The algorithm,
+    the order of its steps and the defaults follow the reference C library (Klanke,
+    Vijayakumar & Schaal 2008), with one deliberate difference: of two RFs that are both
+    activated more than ``w_prune`` the one with the *smaller* receptive field (larger
+    trace(D)) is pruned, as the paper says (Section 3); the reference C code prunes the
+    larger one (its source marks that line as unchecked).
+
+    An update of an output: every RF with weight above 0.001 updates its means, PLS statistics
+    and (``update_D``) its metric, may add a projection, and then ages (forgetting factor
+    ``lambda <- tau_lambda*lambda + final_lambda*(1 - tau_lambda)``). If no RF is activated
+    more than ``w_gen`` a new one is centred at x: with D, learning rates, offset and number
+    of projections of the closest RF if that one is activated more than ``0.1 w_gen`` and
+    trustworthy (has seen more than ``2 n_in`` points), else with ``init_D``,
+    ``init_alpha``, offset y and two projections. Only trustworthy RFs take part in
+    predictions, and a projection is used once it has seen more than ``2 n_in`` points.
+
+    **Prior knowledge** (paper Algorithm 1, eqs. 14-15). With ``prior=f`` (``f(x) -> (n_out,)``)
+    a query or update at x that finds, for an output, no RF activated more than ``w_gen``
+    first creates an RF centred at x that reproduces the linearisation ``f(x) + J (x' - x)``;
+    ``J`` is taken from ``prior_jacobian(x) -> (f(x), J)`` if given, else from the backward
+    difference (15) with step ``prior_tol``. That RF has ``n_in`` PLS projections along the
+    (normalised) input axes with coefficients equal to the slopes and the sufficient
+    statistics of ``prior_weight`` pseudo-points (default ``2 n_in + 1``: just enough to be
+    trustworthy, so it predicts at once and data soon dominate). Because of this,
+    :meth:`predict` may create RFs; pass ``create=False`` for a query without side effects.
+
+    :param n_in: input dimension
+    :param n_out: output dimension
+    :param prior: known (possibly partial) model of the map, for Algorithm 1
+    :param prior_jacobian: returns ``(f(x), df/dx)`` with shape ``(n_out,)``, ``(n_out, n_in)``;
+        replaces the numerical linearisation
+    :param params: any field of :class:`LWPRParams` (all documented there, with defaults);
+        an unknown name raises ``TypeError``, an invalid value ``ValueError``
+    """
+
+    def __init__(self, n_in: int, n_out: int, *, prior: PriorFn | None = None,
+                 prior_jacobian: PriorJacobianFn | None = None, **params: Any) -> None:
+        for name, v in (("n_in", n_in), ("n_out", n_out)):
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
+                raise ValueError(f"{name}={v!r} must be a positive integer")
+        if prior_jacobian is not None and not callable(prior_jacobian):
+            raise ValueError(f"prior_jacobian={prior_jacobian!r} is not callable")
+        if prior is not None and not callable(prior):
+            raise ValueError(f"prior={prior!r} is not callable")
+        p = LWPRParams.from_kwargs(**params)
+        p.check()
+        self.n_in = int(n_in)
+        self.n_out = int(n_out)
+        self.params = p
+        self.prior = prior
+        self.prior_jacobian = prior_jacobian
+        self._metric = metric_arrays(p.init_D, p.init_alpha, self.n_in, bool(p.diag_only))
+        self._norm_in = norm_vector("norm_in", p.norm_in, self.n_in)
+        self._norm_out = norm_vector("norm_out", p.norm_out, self.n_out)
+        self._prm = p.vector()
+        self._cutoff = float(p.cutoff)
+        self._prior_weight = (2.0 * self.n_in + 1.0 if p.prior_weight is None
+                              else float(p.prior_weight))
+        self._off = layout.offsets(self.n_in)
+        self._F = np.zeros((self.n_out, _INITIAL_CAPACITY, int(self._off[-1])))
+        self._counts = np.zeros((2, self.n_out), dtype=np.int64)
+        self._stats = np.zeros(1 + 2 * self.n_in)
+        self._ws = rf.workspace(self.n_in)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def num_rfs(self) -> tuple[int, ...]:
+        """Number of receptive fields per output."""
+        return tuple(int(k) for k in self._counts[0])
+
+    @property
+    def n_pruned(self) -> tuple[int, ...]:
+        """Number of receptive fields pruned so far, per output."""
+        return tuple(int(k) for k in self._counts[1])
+
+    @property
+    def n_data(self) -> int:
+        """Number of training points seen."""
+        return int(self._stats[0])
+
+    def rf_field(self, output: int, name: str) -> np.ndarray:
+        """A copy of one field of all RFs of ``output``, e.g. ``"c"``, ``"D"``, ``"beta"``
+        (names in :data:`agents.lwpr.layout.FIELDS`), in the normalised spaces."""
+        rows = self._F[output, : self._counts[0, output]]
+        return layout.unpack(rows, self.n_in)[name]
+
+    # ------------------------------------------------------------------ learning
+    def update(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Learn one point; returns the prediction at ``x`` of the RFs updated by it (as the
+        reference library does: each RF's post-update local prediction, weighted (11)).
+
+        Raises ``ValueError`` (leaving the model unchanged) if x or y has the wrong shape or a
+        non-finite entry.
+        """
+        x = self._vector(x, self.n_in, "x")
+        y = self._vector(y, self.n_out, "y")
+        if self.prior is not None or self.prior_jacobian is not None:
+            if not np.all(np.isfinite(y)):
+                raise ValueError(f"y has a non-finite entry: {y!r}")
+            self._apply_prior(x)
+        yp = np.empty(self.n_out)
+        r = kernels.update(self._F, self._counts, self._stats, self._off, x, y, self._norm_in,
+                           self._norm_out, self._prm, self._metric, self._ws, yp)
+        if r < 0:
+            which, v = ("x", x) if r == kernels.ERR_X else ("y", y)
+            raise ValueError(f"{which} has a non-finite entry: {v!r}")
+        if r >= self._F.shape[1]:
+            self._grow()
+        return yp
+
+    # ------------------------------------------------------------------ prediction
+    @overload
+    def predict(self, x: np.ndarray, return_conf: Literal[False] = ...,
+                create: bool = ...) -> np.ndarray: ...
+
+    @overload
+    def predict(self, x: np.ndarray, return_conf: Literal[True],
+                create: bool = ...) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def predict(self, x: np.ndarray, return_conf: bool = False,
+                create: bool = True) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """Prediction (11) at ``x``, shape ``(n_out,)``; outputs without an active
+        trustworthy RF predict 0 (confidence ``inf``).
+
+        :param return_conf: also return the confidence, the predictive standard deviation of
+            the reference library: ``sqrt(sum_k w_k (s2_k + y_k^2) - W y^2) / W`` with
+            ``W = sum_k w_k`` and ``s2_k`` the RF's leave-one-out error variance inflated by
+            its parameter uncertainty
+        :param create: with a prior, apply Algorithm 1 (may create RFs); ``False`` never
+            changes the model
+        """
+        x = self._vector(x, self.n_in, "x")
+        if create and (self.prior is not None or self.prior_jacobian is not None):
+            self._apply_prior(x)
+        y = np.empty(self.n_out)
+        conf = np.empty(self.n_out)
+        if kernels.predict(self._F, self._counts, self._off, x, self._norm_in, self._norm_out,
+                           self._prm, self._cutoff, return_conf, self._ws, y, conf) < 0:
+            raise ValueError(f"x has a non-finite entry: {x!r}")
+        return (y, conf) if return_conf else y
+
+    @overload
+    def predict_many(self, X: np.ndarray, return_conf: Literal[False] = ...,
+                     create: bool = ...) -> np.ndarray: ...
+
+    @overload
+    def predict_many(self, X: np.ndarray, return_conf: Literal[True],
+                     create: bool = ...) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def predict_many(self, X: np.ndarray, return_conf: bool = False,
+                     create: bool = True) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """:meth:`predict` of every row of ``X`` ``(N, n_in)``; returns ``(N, n_out)`` arrays.
+        With a prior and ``create``, rows are processed in order, as single queries."""
+        X = np.ascontiguousarray(X, dtype=np.float64)
+        if X.ndim != 2 or X.shape[1] != self.n_in:
+            raise ValueError(f"X has shape {X.shape}, expected (N, {self.n_in})")
+        if not np.all(np.isfinite(X)):
+            raise ValueError("X has a non-finite entry")
+        Y = np.empty((X.shape[0], self.n_out))
+        C = np.empty((X.shape[0], self.n_out))
+        if create and (self.prior is not None or self.prior_jacobian is not None):
+            for t in range(X.shape[0]):
+                Y[t], C[t] = self.predict(X[t], return_conf=True)
+        else:
+            kernels.predict_many(self._F, self._counts, self._off, X, self._norm_in,
+                                 self._norm_out, self._prm, self._cutoff, return_conf,
+                                 self._ws, Y, C)
+        return (Y, C) if return_conf else Y
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the model to ``path`` (format in :mod:`agents.lwpr.io`; prior functions are
+        not saved: pass them again to :meth:`load`)."""
+        arrays = {f"rf_{d}": self._F[d, : self._counts[0, d]] for d in range(self.n_out)}
+        arrays.update(shape=np.array([self.n_in, self.n_out]), counts=self._counts,
+                      stats=self._stats)
+        io.write(path, arrays, self.params.to_json())
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str], *, prior: PriorFn | None = None,
+             prior_jacobian: PriorJacobianFn | None = None) -> LWPR:
+        """Read a model written by :meth:`save`; ``ValueError`` for an unknown format."""
+        arrays, params_json = io.read(path)
+        n_in, n_out = (int(v) for v in arrays["shape"])
+        model = cls(n_in, n_out, prior=prior, prior_jacobian=prior_jacobian,
+                    **LWPRParams.from_json(params_json).__dict__)
+        counts = np.asarray(arrays["counts"], dtype=np.int64)
+        rows = [np.asarray(arrays[f"rf_{d}"], dtype=np.float64) for d in range(n_out)]
+        stride = int(model._off[-1])
+        if counts.shape != (2, n_out) or any(
+                r.shape != (counts[0, d], stride) for d, r in enumerate(rows)):
+            raise ValueError(f"{os.fspath(path)!r} has inconsistent receptive-field arrays")
+        model._ensure_capacity(int(counts[0].max()) + 1)
+        for d, r in enumerate(rows):
+            model._F[d, : r.shape[0]] = r
+        model._counts[:] = counts
+        model._stats[:] = arrays["stats"]
+        return model
+
+    def copy(self) -> LWPR:
+        """An independent deep copy (prior functions are shared)."""
+        new = _copy.copy(self)
+        new.params = _copy.deepcopy(self.params)
+        for name in ("_metric", "_norm_in", "_norm_out", "_prm", "_off", "_F", "_counts",
+                     "_stats"):
+            setattr(new, name, getattr(self, name).copy())
+        new._ws = rf.workspace(self.n_in)
+        return new
+
+    def __repr__(self) -> str:
+        return f"LWPR(n_in={self.n_in}, n_out={self.n_out}, num_rfs={self.num_rfs})"
+
+    # ------------------------------------------------------------------ internals
+    @staticmethod
+    def _vector(v: Any, size: int, name: str) -> np.ndarray:
+        a = np.ascontiguousarray(v, dtype=np.float64)
+        if a.shape != (size,):
+            raise ValueError(f"{name} has shape {a.shape}, expected ({size},)")
+        return a
+
+    def _grow(self) -> None:
+        self._ensure_capacity(2 * self._F.shape[1])
+
+    def _ensure_capacity(self, cap: int) -> None:
+        if cap > self._F.shape[1]:
+            grown = np.zeros((self.n_out, cap, self._F.shape[2]))
+            grown[:, : self._F.shape[1]] = self._F
+            self._F = grown
+
+    def _apply_prior(self, x: np.ndarray) -> None:
+        """Algorithm 1: a prior RF at x for every output without an RF activated > w_gen."""
+        if not np.all(np.isfinite(x)):
+            raise ValueError(f"x has a non-finite entry: {x!r}")
+        w_max = np.empty(self.n_out)
+        kernels.max_weights(self._F, self._counts, self._off, x, self._norm_in, self._prm,
+                            self._ws, w_max)
+        need = w_max <= self.params.w_gen
+        if self.params.max_rfs is not None:
+            need &= self._counts[0] < self.params.max_rfs
+        if not need.any():
+            return
+        y0, jac = linearise(x, self.n_out, self.prior, self.prior_jacobian,
+                            self.params.prior_tol)
+        xn = x / self._norm_in
+        self._ensure_capacity(int(self._counts[0].max()) + 2)
+        for d in np.flatnonzero(need):
+            slopes = jac[d] * self._norm_in / self._norm_out[d]
+            kernels.init_prior_rf(self._F[d, self._counts[0, d]], self._off, self.n_in, xn,
+                                  y0[d] / self._norm_out[d], slopes, self._prior_weight,
+                                  self._metric, self._prm)
+            self._counts[0, d] += 1
