@@ -1,0 +1,33 @@
+"""The nominal model the controllers are given: wrong where identified models are wrong.
+
+Its rigid bodies come from ``urdf/crs_a460_nominal.urdf`` (link-2 mass and CoM wrong with the
+true first moment, forearm +25 %, waist inertia -30 %; see the file's header). Its drives believe
+half the true rotor inertia, Kt and Ke 10 % low and no friction: the errors a controller meets
+when it trusts data sheets and an imperfect identification (paper Sec. 5.2). Nothing here reads
+the plant's true parameters; the numbers are written out on purpose.
+"""
+
+from __future__ import annotations
+
+from agents.model import RigidBodyModel
+from crs_gym.assets import NOMINAL_URDF
+from crs_gym.motor import MotorParams
+
+#: The drives as the controllers believe them (true: Kt = Ke = 0.10, J_rotor = 5e-5, friction).
+NOMINAL_MOTOR = MotorParams(
+    Kt=0.09,
+    Ke=0.09,
+    R=2.5,
+    L=0.0,
+    J_rotor=2.5e-5,
+    b_visc=0.0,
+    F_coulomb=0.0,
+    N=100.0,
+    V_max=32.0,
+    i_max=(4.0, 6.6, 4.0),
+)
+
+
+def nominal_model() -> RigidBodyModel:
+    """The mismatched rigid-body + drive model every model-based controller starts from."""
+    return RigidBodyModel(NOMINAL_URDF, NOMINAL_MOTOR, friction=False)

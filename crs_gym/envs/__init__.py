@@ -1,0 +1,5 @@
+"""Environment classes."""
+
+from crs_gym.envs.a460 import OBS_SLICES, A460Env
+
+__all__ = ["OBS_SLICES", "A460Env"]

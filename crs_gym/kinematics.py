@@ -1,0 +1,85 @@
+"""Kinematics of the A460's first three joints: forward by Pinocchio, inverse in closed form.
+
+The link lengths come from the URDF's joint placements, so the IK and the plant cannot disagree.
+The arm is a vertical elbow manipulator: J1 about z, J2 and J3 about y, zero pose straight up.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from crs_gym.assets import TRUE_URDF
+
+TOOL_FRAME = "tool"
+
+
+class ArmKinematics:
+    """Forward kinematics, Jacobians and closed-form inverse kinematics of the tool point.
+
+    :param urdf: robot description; the true one by default (kinematics are not mismatched).
+    :param elbow: +1 or -1, which elbow solution the IK returns (the paper's arm works elbow +1).
+    """
+
+    def __init__(self, urdf: str | Path = TRUE_URDF, elbow: int = 1) -> None:
+        if elbow not in (1, -1):
+            raise ValueError(f"elbow={elbow!r} must be +1 or -1")
+        self.model = pin.buildModelFromUrdf(str(urdf))
+        self.data = self.model.createData()
+        self.tool_id = self.model.getFrameId(TOOL_FRAME)
+        self.elbow = elbow
+        placements = self.model.jointPlacements
+        self.shoulder_height = float(placements[2].translation[2])
+        self.upper_arm = float(placements[3].translation[2])
+        self.forearm = float(self.model.frames[self.tool_id].placement.translation[2])
+        self.lower = self.model.lowerPositionLimit.copy()
+        self.upper = self.model.upperPositionLimit.copy()
+
+    def fk(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Tool position (m, world frame) at joint angles ``q``."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self.tool_id].translation.copy()
+
+    def jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """3x3 translational Jacobian of the tool point, world-aligned."""
+        J = pin.computeFrameJacobian(
+            self.model, self.data, q, self.tool_id, pin.LOCAL_WORLD_ALIGNED
+        )
+        return J[:3].copy()
+
+    def ik(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Joint angles placing the tool at ``x``; ``ValueError`` when ``x`` is out of reach."""
+        px, py, pz = (float(v) for v in x)
+        r = np.hypot(px, py)
+        h = pz - self.shoulder_height
+        l2, l3 = self.upper_arm, self.forearm
+        c3 = (r * r + h * h - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
+        if not -1.0 <= c3 <= 1.0:
+            raise ValueError(
+                f"tool position {np.round(x, 4).tolist()} m is out of reach: its distance from the "
+                f"shoulder must lie in [{abs(l2 - l3):.4f}, {l2 + l3:.4f}] m"
+            )
+        q3 = self.elbow * np.arccos(c3)
+        q2 = np.arctan2(r, h) - np.arctan2(l3 * np.sin(q3), l2 + l3 * np.cos(q3))
+        return np.array([np.arctan2(py, px), q2, q3])
+
+    def joint_motion(
+        self, x: NDArray[np.float64], xd: NDArray[np.float64], xdd: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Joint position, velocity and acceleration for a tool motion (analytic, no differencing).
+
+        ``qd = J^-1 xd`` and ``qdd = J^-1 (xdd - Jdot qd)``, with ``Jdot qd`` the tool's classical
+        acceleration at zero joint acceleration.
+        """
+        q = self.ik(x)
+        J = self.jacobian(q)
+        qd = np.linalg.solve(J, xd)
+        pin.forwardKinematics(self.model, self.data, q, qd, np.zeros(3))
+        bias = pin.getFrameClassicalAcceleration(
+            self.model, self.data, self.tool_id, pin.LOCAL_WORLD_ALIGNED
+        ).linear
+        qdd = np.linalg.solve(J, xdd - bias)
+        return q, qd, qdd

@@ -1,0 +1,200 @@
+"""DC motor, amplifier and gearbox of one CRS A460 joint drive: volts in, joint torque out.
+
+Per joint (all quantities on the motor side unless said otherwise)::
+
+    L di/dt = V - R i - Ke N qd            (armature circuit, back-EMF of the motor at N qd)
+    tau     = N Kt i - N (b N qd + Fc tanh(N qd / omega_c))   (joint torque through the gearbox)
+
+with the applied voltage clipped to the supply and the current to the amplifier's limit. The
+reflected rotor inertia ``J_rotor N^2`` is part of the joint's inertia; the plant adds it (PyBullet
+has no armature) and the rigid-body model adds it as Pinocchio's ``armature``.
+
+Motor and drive values are not published for the A460; :data:`A460_MOTOR` holds plausible ones
+sized to the arm's speed and torque limits (DESIGN.md): with 32 V and 100:1 gearing the no-load
+joint speed is 32 / (Ke N) = 3.2 rad/s, just above the arm's pi rad/s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+import numba
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+
+def _per_joint(value: ArrayLike, n: int, name: str, *, positive: bool) -> NDArray[np.float64]:
+    arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"motor parameter {name}={value!r} must be finite")
+    if positive and np.any(arr <= 0):
+        raise ValueError(f"motor parameter {name}={value!r} must be > 0")
+    if np.any(arr < 0):
+        raise ValueError(f"motor parameter {name}={value!r} must be >= 0")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """Parameters of the joint drives, one value per joint (scalars broadcast to all joints).
+
+    :param Kt: torque constant (N m / A).
+    :param Ke: back-EMF constant (V s / rad); equal to Kt in SI units for an ideal motor.
+    :param R: armature resistance (ohm).
+    :param L: armature inductance (H); 0 makes the current quasi-static, ``i = (V - Ke N qd) / R``.
+    :param J_rotor: rotor inertia (kg m^2), reflected to the joint as ``J_rotor N^2``.
+    :param b_visc: viscous friction at the motor (N m s / rad).
+    :param F_coulomb: Coulomb friction at the motor (N m).
+    :param omega_c: motor speed (rad/s) over which Coulomb friction is smoothed by ``tanh``; it
+        keeps the 1 ms explicit step stable and the arm at rest from chattering.
+    :param N: gear ratio (motor turns per joint turn).
+    :param V_max: supply voltage (V); commands are clipped to +-V_max.
+    :param i_max: amplifier current limit (A).
+    """
+
+    Kt: ArrayLike
+    Ke: ArrayLike
+    R: ArrayLike
+    L: ArrayLike
+    J_rotor: ArrayLike
+    b_visc: ArrayLike
+    F_coulomb: ArrayLike
+    N: ArrayLike
+    V_max: ArrayLike
+    i_max: ArrayLike
+    omega_c: ArrayLike = 1.0
+    n_joints: int = field(default=3)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.n_joints, int) or self.n_joints < 1:
+            raise ValueError(f"n_joints={self.n_joints!r} must be a positive int")
+        strictly_positive = {"Kt", "Ke", "R", "N", "V_max", "i_max", "omega_c"}
+        for f in fields(self):
+            if f.name == "n_joints":
+                continue
+            value = _per_joint(
+                getattr(self, f.name), self.n_joints, f.name, positive=f.name in strictly_positive
+            )
+            object.__setattr__(self, f.name, value)
+
+    @property
+    def armature(self) -> NDArray[np.float64]:
+        """Reflected rotor inertia at the joint, ``J_rotor N^2`` (kg m^2)."""
+        return self.J_rotor * self.N**2
+
+    @property
+    def tau_max(self) -> NDArray[np.float64]:
+        """Largest joint torque the drive can deliver, ``N Kt i_max`` (N m)."""
+        return self.N * self.Kt * self.i_max
+
+    def friction(self, qd: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Joint-side friction torque opposing the joint velocity ``qd`` (N m)."""
+        w = self.N * qd
+        return self.N * (self.b_visc * w + self.F_coulomb * np.tanh(w / self.omega_c))
+
+    def replace(self, **changes: ArrayLike) -> MotorParams:
+        """A copy with some parameters changed (e.g. ``params.replace(Kt=0.09)``)."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        unknown = set(changes) - set(values)
+        if unknown:
+            raise TypeError(
+                f"unknown motor parameter(s) {sorted(unknown)}; valid: {sorted(values)}"
+            )
+        values.update(changes)
+        return MotorParams(**values)
+
+
+#: The A460 drives (DESIGN.md "Robot model"): Kt = Ke = 0.10, R = 2.5 ohm, L = 2.5 mH, rotor
+#: 5e-5 kg m^2 (0.5 kg m^2 at the joint), viscous 1e-4 N m s/rad and Coulomb 0.03 N m at the motor,
+#: 100:1 gearing, +-32 V supply, current limits 4 / 6.6 / 4 A.
+A460_MOTOR = MotorParams(
+    Kt=0.10,
+    Ke=0.10,
+    R=2.5,
+    L=2.5e-3,
+    J_rotor=5e-5,
+    b_visc=1e-4,
+    F_coulomb=0.03,
+    N=100.0,
+    V_max=32.0,
+    i_max=(4.0, 6.6, 4.0),
+)
+
+
+class MotorDrive:
+    """The armature currents of all joints, stepped with the voltage held over each period.
+
+    The electrical equation is integrated exactly for a zero-order-hold voltage and the joint
+    velocity frozen over the step; the torque returned is the one from the step's mean current,
+    so ``L`` = 2.5 mH (L/R = 1 ms, the control period) delays the torque as on the real drive.
+    """
+
+    def __init__(self, params: MotorParams, dt: float) -> None:
+        if not dt > 0:
+            raise ValueError(f"dt={dt!r} must be > 0")
+        self.params = params
+        self.dt = float(dt)
+        p = params
+        tau_e = np.divide(p.L, p.R)
+        with np.errstate(divide="ignore"):
+            decay = np.where(tau_e > 0, np.exp(-self.dt / np.maximum(tau_e, 1e-300)), 0.0)
+            mean = np.where(tau_e > 0, (1.0 - decay) * tau_e / self.dt, 0.0)
+        # Per joint: back-EMF gain, R, i_mean and i_end weights of the initial current
+        # (i_mean = i_ss + (i_0 - i_ss) * mean, i_end = i_ss + (i_0 - i_ss) * decay), current
+        # limit, torque gain, and the friction terms.
+        self._coeffs = np.ascontiguousarray(
+            np.stack(
+                [
+                    p.Ke * p.N,
+                    p.R,
+                    mean,
+                    decay,
+                    p.i_max,
+                    p.N * p.Kt,
+                    p.N,
+                    p.b_visc,
+                    p.F_coulomb,
+                    p.omega_c,
+                ]
+            )
+        )
+        self.current = np.zeros(p.n_joints)
+
+    def reset(self, current: NDArray[np.float64] | None = None) -> None:
+        """Set the armature currents (A); zero by default."""
+        n = self.params.n_joints
+        self.current = np.zeros(n) if current is None else np.array(current, dtype=np.float64)
+
+    def step(
+        self, volts: NDArray[np.float64], qd: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+        """Advance one period with ``volts`` (already clipped to the supply) at joint speed ``qd``.
+
+        :return: joint torque (N m, motor minus friction), mean current (A) over the period, and
+            which joints hit the current limit.
+        """
+        return _drive_step(volts, qd, self.current, self._coeffs)
+
+
+@numba.njit(cache=True)
+def _drive_step(volts, qd, current, coeffs):  # pragma: no cover - compiled
+    """One period of :class:`MotorDrive` for every joint; updates ``current`` in place."""
+    n = volts.shape[0]
+    tau = np.empty(n)
+    i_mean = np.empty(n)
+    limited = np.zeros(n, dtype=np.bool_)
+    for j in range(n):
+        emf, R, mean, decay, i_max, gain, N, b, Fc, wc = coeffs[:, j]
+        i_ss = (volts[j] - emf * qd[j]) / R
+        delta = current[j] - i_ss
+        i_m = i_ss + delta * mean
+        i_e = i_ss + delta * decay
+        if abs(i_m) > i_max:
+            limited[j] = True
+            i_m = i_max if i_m > 0 else -i_max
+        current[j] = min(max(i_e, -i_max), i_max)
+        i_mean[j] = i_m
+        w = N * qd[j]
+        tau[j] = gain * i_m - N * (b * w + Fc * np.tanh(w / wc))
+    return tau, i_mean, limited

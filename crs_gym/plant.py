@@ -1,0 +1,167 @@
+"""The simulated arm: PyBullet rigid bodies, the reflected rotor inertia, and the payload.
+
+PyBullet has no joint armature, so the plant adds the drives' reflected rotor inertia ``J_a``
+exactly: with Pinocchio's articulated-body algorithm on the same true model plus ``armature``,
+
+    qdd = ABA_{M + J_a}(q, qd, tau),    tau_bullet = tau - J_a qdd,
+
+is the torque under which PyBullet's own forward dynamics, ``M qdd + h = tau - J_a qdd``, gives
+the same acceleration; PyBullet then integrates it (semi-implicit Euler, 1 ms). The payload is a
+small sphere at the tool flange, set both in PyBullet (the tool link's mass) and in the Pinocchio
+model, so the two keep agreeing; the controllers' nominal model never knows it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pybullet as pb
+from numpy.typing import NDArray
+from pybullet_utils.bullet_client import BulletClient
+
+from crs_gym.assets import TRUE_URDF
+from crs_gym.kinematics import TOOL_FRAME
+from crs_gym.motor import MotorParams
+
+GRAVITY = 9.81
+#: Radius of the payload sphere (m); its rotational inertia is a solid sphere's, 2/5 m r^2.
+PAYLOAD_RADIUS = 0.03
+
+
+class A460Plant:
+    """One PyBullet world with one arm, stepped by joint torques.
+
+    :param motor: drive parameters, for the reflected rotor inertia.
+    :param dt: physics step (s).
+    :param urdf: the robot description simulated.
+    :param gui: open PyBullet's GUI (``render_mode="human"``) instead of a headless client.
+    """
+
+    def __init__(
+        self, motor: MotorParams, dt: float, urdf: str | Path = TRUE_URDF, gui: bool = False
+    ) -> None:
+        self.dt = float(dt)
+        self.client = BulletClient(connection_mode=pb.GUI if gui else pb.DIRECT)
+        c = self.client
+        self._cid = c._client
+        c.setGravity(0.0, 0.0, -GRAVITY)
+        c.setTimeStep(self.dt)
+        self.robot = c.loadURDF(str(urdf), useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE)
+        names = [
+            c.getJointInfo(self.robot, j)[12].decode() for j in range(c.getNumJoints(self.robot))
+        ]
+        self.tool_link = names.index(TOOL_FRAME)
+        self.joints = [
+            j
+            for j in range(c.getNumJoints(self.robot))
+            if c.getJointInfo(self.robot, j)[2] == pb.JOINT_REVOLUTE
+        ]
+        for link in [-1, *range(len(names))]:
+            # PyBullet damps every link by default; the drive model owns all friction.
+            c.changeDynamics(
+                self.robot, link, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0
+            )
+        c.setJointMotorControlArray(self.robot, self.joints, pb.VELOCITY_CONTROL, forces=[0.0] * 3)
+
+        self.model = pin.buildModelFromUrdf(str(urdf))
+        self.model.armature[:] = motor.armature
+        self.data = self.model.createData()
+        tool = self.model.frames[self.model.getFrameId(TOOL_FRAME)]
+        self._tool_joint = tool.parentJoint
+        self._tool_placement = tool.placement
+        self._forearm_inertia = self.model.inertias[self._tool_joint].copy()
+        self._armature = motor.armature.copy()
+        self.payload_kg = 0.0
+        self.q = np.zeros(3)
+        self.qd = np.zeros(3)
+
+    def set_payload(self, kg: float) -> None:
+        """Attach a point-like payload of ``kg`` at the tool flange (0 removes it)."""
+        if not (isinstance(kg, (int, float, np.floating)) and np.isfinite(kg) and kg >= 0):
+            raise ValueError(f"payload_kg={kg!r} must be a finite number >= 0 (kg)")
+        kg = float(kg)
+        inertia = 0.4 * kg * PAYLOAD_RADIUS**2
+        self.client.changeDynamics(
+            self.robot, self.tool_link, mass=kg, localInertiaDiagonal=[inertia] * 3
+        )
+        sphere = pin.Inertia(kg, np.zeros(3), np.eye(3) * inertia)
+        self.model.inertias[self._tool_joint] = self._forearm_inertia + self._tool_placement.act(
+            sphere
+        )
+        self.payload_kg = kg
+
+    def reset(self, q: NDArray[np.float64], qd: NDArray[np.float64]) -> None:
+        """Put the arm at ``q`` moving at ``qd``."""
+        for j, (qj, qdj) in enumerate(zip(q, qd, strict=True)):
+            self.client.resetJointState(self.robot, self.joints[j], float(qj), float(qdj))
+        self.q = np.array(q, dtype=np.float64)
+        self.qd = np.array(qd, dtype=np.float64)
+
+    def step(self, tau: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Apply joint torques ``tau`` for one step; returns the acceleration it produced."""
+        qdd = pin.aba(self.model, self.data, self.q, self.qd, tau)
+        cid = self._cid  # the raw pybullet calls: BulletClient's per-call wrapper costs ~20 %
+        pb.setJointMotorControlArray(
+            self.robot,
+            self.joints,
+            pb.TORQUE_CONTROL,
+            forces=(tau - self._armature * qdd).tolist(),
+            physicsClientId=cid,
+        )
+        pb.stepSimulation(physicsClientId=cid)
+        (q1, qd1, _, _), (q2, qd2, _, _), (q3, qd3, _, _) = pb.getJointStates(
+            self.robot, self.joints, physicsClientId=cid
+        )
+        self.q = np.array((q1, q2, q3))
+        self.qd = np.array((qd1, qd2, qd3))
+        return qdd
+
+    def tool_position(self) -> NDArray[np.float64]:
+        """The tool point in the world (m)."""
+        return np.array(pb.getLinkState(self.robot, self.tool_link, physicsClientId=self._cid)[4])
+
+    def inverse_dynamics(
+        self, q: NDArray[np.float64], qd: NDArray[np.float64], qdd: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """PyBullet's own inverse dynamics of the rigid bodies (no rotor inertia, no payload)."""
+        return np.array(
+            self.client.calculateInverseDynamics(self.robot, list(q), list(qd), list(qdd))
+        )
+
+    def render(self, width: int, height: int) -> NDArray[np.uint8]:
+        """An RGB frame from a fixed camera, headless (TinyRenderer)."""
+        c = self.client
+        view = c.computeViewMatrixFromYawPitchRoll(
+            cameraTargetPosition=[0.3, 0.0, 0.35],
+            distance=1.35,
+            yaw=50.0,
+            pitch=-25.0,
+            roll=0.0,
+            upAxisIndex=2,
+        )
+        proj = c.computeProjectionMatrixFOV(
+            fov=45.0, aspect=width / height, nearVal=0.05, farVal=5.0
+        )
+        _, _, rgba, _, _ = c.getCameraImage(width, height, view, proj, renderer=pb.ER_TINY_RENDERER)
+        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+
+    def add_markers(
+        self, points: NDArray[np.float64], radius: float, rgba: tuple[float, ...]
+    ) -> list[int]:
+        """Visual-only spheres at ``points`` (no mass, no collision); returns their body ids."""
+        c = self.client
+        shape = c.createVisualShape(pb.GEOM_SPHERE, radius=radius, rgbaColor=list(rgba))
+        return [
+            c.createMultiBody(baseMass=0.0, baseVisualShapeIndex=shape, basePosition=list(p))
+            for p in points
+        ]
+
+    def move_marker(self, body: int, point: NDArray[np.float64]) -> None:
+        """Move a marker made by :meth:`add_markers`."""
+        self.client.resetBasePositionAndOrientation(body, list(point), [0.0, 0.0, 0.0, 1.0])
+
+    def close(self) -> None:
+        """Disconnect the PyBullet client."""
+        self.client.disconnect()

@@ -1,0 +1,171 @@
+"""Reference trajectories: task-space paths, their smooth start, and the joint reference table.
+
+A path gives the tool position and its first two derivatives as functions of a phase ``phi``
+(one cycle = 2 pi). The schedule maps time to phase: a lead-in of ``lead_in`` seconds in which
+the phase rate rises smoothly from 0 to ``omega = 2 pi / Tc`` (so the arm starts at rest with
+zero acceleration), then constant speed. Cycle 0 starts when the lead-in ends, at phase 0.
+Joint references come from closed-form IK and analytic derivatives (DESIGN.md "Task").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from crs_gym.kinematics import ArmKinematics
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Figure8:
+    """The paper's figure-8, horizontal: ``x = x0 + a sin(phi)``, ``y = y0 + b sin(2 phi)``.
+
+    y runs twice as fast as x, which is why the paper's y errors are the largest (Sec. 5.3).
+    The default centre and size keep the elbow 12 deg inside its limit at the nearest point.
+    """
+
+    center: Vec3 = (0.57, 0.0, 0.30)
+    a: float = 0.10
+    b: float = 0.10
+
+    def __call__(self, phi: float) -> tuple[NDArray[np.float64], ...]:
+        """Position, d/dphi and d2/dphi2 of the path at ``phi``."""
+        s1, c1, s2, c2 = np.sin(phi), np.cos(phi), np.sin(2 * phi), np.cos(2 * phi)
+        p = np.array(self.center) + np.array([self.a * s1, self.b * s2, 0.0])
+        dp = np.array([self.a * c1, 2 * self.b * c2, 0.0])
+        ddp = np.array([-self.a * s1, -4 * self.b * s2, 0.0])
+        return p, dp, ddp
+
+
+@dataclass(frozen=True)
+class VerticalCircle:
+    """A circle in the vertical plane ``x = x0``: ``y = y0 + r sin(phi)``, ``z = z0 - r cos(phi)``.
+
+    The second trajectory family, so results are not tuned to one path: it moves all three joints
+    and works against gravity on the way up.
+    """
+
+    center: Vec3 = (0.55, 0.0, 0.40)
+    radius: float = 0.08
+
+    def __call__(self, phi: float) -> tuple[NDArray[np.float64], ...]:
+        """Position, d/dphi and d2/dphi2 of the path at ``phi``."""
+        s, c = np.sin(phi), np.cos(phi)
+        r = self.radius
+        p = np.array(self.center) + np.array([0.0, r * s, -r * c])
+        dp = np.array([0.0, r * c, r * s])
+        ddp = np.array([0.0, -r * s, r * c])
+        return p, dp, ddp
+
+
+def phase(t: float, Tc: float, lead_in: float) -> tuple[float, float, float]:
+    """Phase, its rate and its acceleration at time ``t`` (lead-in by smoothstep, then constant)."""
+    omega = 2.0 * np.pi / Tc
+    if lead_in > 0 and t < lead_in:
+        s = t / lead_in
+        # phi' = omega * (3 s^2 - 2 s^3): zero rate and zero acceleration at t = 0.
+        integral = omega * lead_in * (s**3 - 0.5 * s**4)
+        return (
+            integral - 0.5 * omega * lead_in,
+            omega * (3 * s**2 - 2 * s**3),
+            omega * (6 * s - 6 * s**2) / lead_in,
+        )
+    return omega * (t - lead_in), omega, 0.0
+
+
+@dataclass(frozen=True)
+class JointReference:
+    """Desired tool and joint motion sampled every ``dt``: the lead-in, then one periodic cycle.
+
+    Rows hold ``q_d, qd_d, qdd_d, x_d`` (3 each). ``sample(k)`` is O(1), so the env pays nothing
+    for the IK at run time.
+    """
+
+    dt: float
+    lead: NDArray[np.float64]
+    cycle: NDArray[np.float64]
+
+    @property
+    def n_lead(self) -> int:
+        """Samples in the lead-in."""
+        return self.lead.shape[0]
+
+    @property
+    def n_cycle(self) -> int:
+        """Samples in one cycle."""
+        return self.cycle.shape[0]
+
+    def sample(self, k: int) -> NDArray[np.float64]:
+        """Row ``k`` (step index from the episode start)."""
+        if k < self.n_lead:
+            return self.lead[k]
+        return self.cycle[(k - self.n_lead) % self.n_cycle]
+
+    def cycle_index(self, k: int) -> int:
+        """Cycle that step ``k`` belongs to; -1 during the lead-in."""
+        return -1 if k < self.n_lead else (k - self.n_lead) // self.n_cycle
+
+    @property
+    def all_rows(self) -> NDArray[np.float64]:
+        """Lead-in and cycle rows stacked."""
+        return np.vstack([self.lead, self.cycle])
+
+
+def build_reference(
+    path: Figure8 | VerticalCircle,
+    kin: ArmKinematics,
+    Tc: float,
+    dt: float,
+    lead_in: float,
+    limit_margin: float = np.deg2rad(5.0),
+    max_speed: float = np.pi,
+) -> JointReference:
+    """Sample ``path`` into a :class:`JointReference`, checking it is reachable and feasible.
+
+    :raises ValueError: when ``Tc`` or ``lead_in`` is not a positive whole number of ``dt``, the
+        path leaves the workspace, comes within ``limit_margin`` of a joint limit, or asks for a
+        joint speed above ``max_speed``.
+    """
+    for name, value, allow_zero in (("Tc", Tc, False), ("lead_in", lead_in, True)):
+        steps = value / dt if np.isfinite(value) else np.nan
+        if not (value > 0 or (allow_zero and value == 0)) or abs(steps - round(steps)) > 1e-9:
+            raise ValueError(
+                f"{name}={value!r} must be a {'non-negative' if allow_zero else 'positive'} "
+                f"multiple of the control period dt={dt} s"
+            )
+    n_lead, n_cycle = round(lead_in / dt), round(Tc / dt)
+
+    def rows(ts: NDArray[np.float64]) -> NDArray[np.float64]:
+        out = np.empty((len(ts), 12))
+        for i, t in enumerate(ts):
+            phi, phid, phidd = phase(float(t), Tc, lead_in)
+            p, dp, ddp = path(phi)
+            q, qd, qdd = kin.joint_motion(p, dp * phid, ddp * phid**2 + dp * phidd)
+            out[i] = np.concatenate([q, qd, qdd, p])
+        return out
+
+    lead = rows(dt * np.arange(n_lead))
+    cycle = rows(lead_in + dt * np.arange(n_cycle))
+    ref = JointReference(dt=dt, lead=lead, cycle=cycle)
+    q_all = ref.all_rows[:, :3]
+    lo, hi = kin.lower + limit_margin, kin.upper - limit_margin
+    bad = (q_all < lo) | (q_all > hi)
+    if bad.any():
+        j = int(np.argwhere(bad.any(axis=0))[0, 0])
+        raise ValueError(
+            f"the trajectory drives joint {j + 1} to {np.rad2deg(q_all[:, j]).min():.1f}..."
+            f"{np.rad2deg(q_all[:, j]).max():.1f} deg, outside its limits less a "
+            f"{np.rad2deg(limit_margin):.0f} deg margin "
+            f"[{np.rad2deg(lo[j]):.1f}, {np.rad2deg(hi[j]):.1f}] deg: "
+            "choose a smaller or nearer path"
+        )
+    speed = np.abs(ref.all_rows[:, 3:6]).max()
+    if speed > max_speed:
+        raise ValueError(
+            f"the trajectory needs a joint speed of {speed:.2f} rad/s, above the arm's "
+            f"{max_speed:.2f} rad/s: choose a longer Tc"
+        )
+    return ref
