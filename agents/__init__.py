@@ -1,1 +1,10 @@
-"""Controllers for the CRS A460 gym: PD, FF, CT, LWPR-FF and a residual RL policy."""
+"""Controllers for the CRS A460 gym behind one interface (:class:`agents.base.Agent`).
+
+``make_agent(name, spec, **options)`` builds any registered controller; :func:`agent_names`
+lists them.
+"""
+
+from agents import ff, pd  # noqa: F401  (registers the agents)
+from agents.base import Agent, ControlSpec, agent_names, make_agent
+
+__all__ = ["Agent", "ControlSpec", "agent_names", "make_agent"]

@@ -1,0 +1,132 @@
+"""The one interface every controller implements, and what a controller may know of the arm.
+
+An agent sees the observation (measured joint angles and velocities, the reference) and its
+nominal model; never the plant's true parameters and never ``info``, which carries the true
+state for evaluation only: the interface does not hand it over. The loop is::
+
+    agent.reset(obs)
+    while running:
+        volts = agent.act(obs)
+        next_obs, reward, terminated, truncated, info = env.step(volts)
+        agent.observe(obs, volts, reward, next_obs)   # learners update here
+        obs = next_obs
+"""
+
+from __future__ import annotations
+
+import inspect
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from crs_gym.envs import OBS_SLICES
+
+Obs = NDArray[np.float32]
+Volts = NDArray[np.float32]
+
+
+@dataclass(frozen=True)
+class ControlSpec:
+    """What the controller hardware knows: its period, the supply, and the observation layout.
+
+    :param dt: control period (s), the env's step.
+    :param v_max: supply voltage per joint (V); commands beyond it are clipped by the amplifier.
+    :param n_joints: number of joints.
+    """
+
+    dt: float
+    v_max: NDArray[np.float64]
+    n_joints: int = 3
+
+    @classmethod
+    def from_env(cls, env: gym.Env) -> ControlSpec:
+        """Read the period and the supply from an env that takes volts."""
+        base = env.unwrapped
+        if getattr(base, "normalize_action", False):
+            raise ValueError(
+                "agents command volts: make the env with normalize_action=False "
+                "(the residual wrapper does its own scaling)"
+            )
+        return cls(dt=float(base.dt), v_max=np.asarray(env.action_space.high, dtype=np.float64))
+
+
+def split_obs(obs: Obs) -> dict[str, NDArray[np.float64]]:
+    """The named parts of an observation (``q, qd, q_d, qd_d, qdd_d``), as float64 arrays."""
+    o = np.asarray(obs, dtype=np.float64)
+    return {name: o[sl] for name, sl in OBS_SLICES.items()}
+
+
+class Agent(ABC):
+    """A controller: volts from observations, optionally learning from what it saw.
+
+    Subclasses set :attr:`name`, take their options as keyword arguments, and report them in
+    :attr:`config` so that ``make_agent(agent.name, spec, **agent.config)`` rebuilds the same
+    controller.
+    """
+
+    name: ClassVar[str]
+
+    def __init__(self, spec: ControlSpec) -> None:
+        self.spec = spec
+
+    @property
+    @abstractmethod
+    def config(self) -> dict[str, Any]:
+        """The keyword options this agent was made with (JSON-serialisable)."""
+
+    def reset(self, obs: Obs) -> None:  # noqa: B027 - optional hook
+        """Start of an episode; stateless controllers need nothing here."""
+
+    @abstractmethod
+    def act(self, obs: Obs) -> Volts:
+        """Motor voltages for this control period."""
+
+    def observe(  # noqa: B027 - optional hook: fixed controllers ignore it
+        self, obs: Obs, action: Volts, reward: float, next_obs: Obs
+    ) -> None:
+        """What followed ``action``; learners update here, fixed controllers ignore it."""
+
+    def clip(self, volts: NDArray[np.float64]) -> Volts:
+        """Volts limited to the supply, as float32 for the env."""
+        v = self.spec.v_max
+        return np.minimum(np.maximum(volts, -v), v).astype(np.float32)
+
+
+_REGISTRY: dict[str, type[Agent]] = {}
+
+
+def register_agent(cls: type[Agent]) -> type[Agent]:
+    """Class decorator adding an agent to :func:`make_agent`'s registry under ``cls.name``."""
+    if cls.name in _REGISTRY:
+        raise ValueError(f"an agent named {cls.name!r} is registered already")
+    _REGISTRY[cls.name] = cls
+    return cls
+
+
+def agent_names() -> list[str]:
+    """Names :func:`make_agent` accepts."""
+    return sorted(_REGISTRY)
+
+
+def make_agent(name: str, spec: ControlSpec, **options: Any) -> Agent:
+    """Make a registered agent by name, e.g. ``make_agent("pd", spec, kp=200.0)``.
+
+    :raises ValueError: for an unknown name or option, listing the valid ones.
+    """
+    if name not in _REGISTRY:
+        raise ValueError(f"unknown agent {name!r}; valid agents: {agent_names()}")
+    cls = _REGISTRY[name]
+    valid = _option_names(cls)
+    unknown = sorted(set(options) - set(valid))
+    if unknown:
+        raise ValueError(f"unknown option(s) {unknown} for agent {name!r}; valid options: {valid}")
+    return cls(spec, **options)
+
+
+def _option_names(cls: type[Agent]) -> list[str]:
+    params = inspect.signature(cls.__init__).parameters
+    return sorted(p for p in params if p not in ("self", "spec"))
