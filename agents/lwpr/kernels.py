@@ -13,20 +13,16 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from agents.lwpr.rf import (
     ALPHA,
     BETA,
     BETA0,
-    D,
     LAMBDA,
-    M,
     MEAN_X,
     N_DATA,
     N_REG,
-    P,
     PRM_DIAG_ONLY,
     PRM_FINAL_LAMBDA,
     PRM_KERNEL,
@@ -43,9 +39,8 @@ from agents.lwpr.rf import (
     SUM_W,
     SXY,
     TRUST,
-    U,
     VAR_X,
-    W,
+    WS_DWDM,
     WS_ECV,
     WS_S,
     WS_XMZ,
@@ -54,6 +49,11 @@ from agents.lwpr.rf import (
     WS_XU,
     WS_YRES,
     WS_YTARGET,
+    D,
+    M,
+    P,
+    U,
+    W,
     activation,
     check_add_projection,
     init_rf,
@@ -68,15 +68,16 @@ ERR_Y = -2
 UPDATE_CUTOFF = 0.001  # an RF is updated only where its weight exceeds this
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def all_finite(v):
-    for i in range(v.shape[0]):
+    """True if no entry of the vector is NaN or infinite (a loop: numba has no all(genexpr))."""
+    for i in range(v.shape[0]):  # noqa: SIM110
         if not math.isfinite(v[i]):
             return False
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _update_output(Fd, nk, off, n, xn, yn, prm, ws):
     """Update all RFs of one output; returns (prediction, w_max, ind_max, w_sec, ind_sec)."""
     diag = prm[PRM_DIAG_ONLY] != 0.0
@@ -92,8 +93,7 @@ def _update_output(Fd, nk, off, n, xn, yn, prm, ws):
     sum_w = 0.0
     xmz = ws[WS_XMZ]
     for k in range(nk):
-        row = Fd[k]
-        w, dwdq, ddwdqdq = activation(row, off, n, xn, diag, kernel)
+        w, dwdq, ddwdqdq = activation(Fd, k, off, n, xn, diag, kernel)
         if w > w_sec:
             if w > w_max:
                 ind_sec = ind_max
@@ -104,36 +104,38 @@ def _update_output(Fd, nk, off, n, xn, yn, prm, ws):
                 ind_sec = k
                 w_sec = w
         if w <= UPDATE_CUTOFF:
-            row[off[W]] = 0.0
+            Fd[k, off[W]] = 0.0
             continue
-        row[off[W]] = w
-        ymz = update_means(row, off, n, xn, yn, w, xmz)
-        yp_k, e_cv, e = update_regression(row, off, n, xmz, ymz, w, ws[WS_XRES], ws[WS_YRES],
-                                          ws[WS_ECV], ws[WS_YTARGET], ws[WS_XU])
-        if row[off[TRUST]] != 0.0:
+        Fd[k, off[W]] = w
+        ymz = update_means(Fd, k, off, n, xn, yn, w, xmz)
+        yp_k, e_cv, e = update_regression(Fd, k, off, n, xmz, ymz, w, ws[WS_XRES], ws[WS_YRES],
+                                          ws[WS_ECV], ws[WS_YTARGET], ws[WS_XU], ws[WS_S])
+        if Fd[k, off[TRUST]] != 0.0:
             yp += w * yp_k
             sum_w += w
         if upd_d:
-            update_distance_metric(row, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws)
-        check_add_projection(row, off, n, prm)
-        for i in range(int(row[off[N_REG]])):
-            lam = row[off[LAMBDA] + i]
-            row[off[N_DATA] + i] = row[off[N_DATA] + i] * lam + 1.0
-            row[off[LAMBDA] + i] = tau * lam + fin * (1.0 - tau)
+            update_distance_metric(Fd, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws)
+        check_add_projection(Fd, k, off, n, prm)
+        ond = off[N_DATA]
+        olam = off[LAMBDA]
+        for i in range(int(Fd[k, off[N_REG]])):
+            lam = Fd[k, olam + i]
+            Fd[k, ond + i] = Fd[k, ond + i] * lam + 1.0
+            Fd[k, olam + i] = tau * lam + fin * (1.0 - tau)
     if sum_w > 0.0:
         yp /= sum_w
     return yp, w_max, ind_max, w_sec, ind_sec
 
 
-@njit(cache=True)
-def _trace_d(row, off, n):
+@njit(cache=True, error_model="numpy")
+def _trace_d(Fd, k, off, n):
     t = 0.0
     for i in range(n):
-        t += row[off[D] + i * n + i]
+        t += Fd[k, off[D] + i * n + i]
     return t
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def update(F, counts, stats, off, x, y, norm_in, norm_out, prm, metric, ws, yp_out):
     """One training point (x, y) for all outputs: RF updates, creation and pruning.
 
@@ -169,22 +171,24 @@ def update(F, counts, stats, off, x, y, norm_in, norm_out, prm, metric, ws, yp_o
         yp_out[d] = yp * norm_out[d]
         if w_max <= w_gen:
             if max_rfs < 0.0 or nk < max_rfs:
-                new = F[d, nk]
-                if w_max > 0.1 * w_gen and F[d, ind_max, off[TRUST]] != 0.0:
+                Fd = F[d]
+                if w_max > 0.1 * w_gen and Fd[ind_max, off[TRUST]] != 0.0:
                     # the new RF inherits the closest RF's metric and learning rates
-                    t = F[d, ind_max]
-                    init_rf(new, off, n, xn, t[off[BETA0]], int(t[off[N_REG]]),
-                            t[off[D] : off[D] + nn], t[off[M] : off[M] + nn],
-                            t[off[ALPHA] : off[ALPHA] + nn], prm)
+                    inherited = ws[WS_DWDM : WS_DWDM + 3]
+                    for i in range(nn):
+                        inherited[0, i] = Fd[ind_max, off[D] + i]
+                        inherited[1, i] = Fd[ind_max, off[M] + i]
+                        inherited[2, i] = Fd[ind_max, off[ALPHA] + i]
+                    init_rf(Fd, nk, off, n, xn, Fd[ind_max, off[BETA0]],
+                            int(Fd[ind_max, off[N_REG]]), inherited, prm)
                 else:
-                    init_rf(new, off, n, xn, yn, 2 if n > 1 else 1, metric[0], metric[1],
-                            metric[2], prm)
+                    init_rf(Fd, nk, off, n, xn, yn, 2 if n > 1 else 1, metric, prm)
                 counts[0, d] = nk + 1
         elif w_sec > prm[PRM_W_PRUNE]:
             # paper (Section 3): of two overlapping RFs the one with the smaller receptive
             # field, i.e. the larger trace(D), is pruned
-            tr_max = _trace_d(F[d, ind_max], off, n)
-            tr_sec = _trace_d(F[d, ind_sec], off, n)
+            tr_max = _trace_d(F[d], ind_max, off, n)
+            tr_sec = _trace_d(F[d], ind_sec, off, n)
             prune = ind_max if tr_max > tr_sec else ind_sec
             last = nk - 1
             if prune < last:
@@ -195,7 +199,7 @@ def update(F, counts, stats, off, x, y, norm_in, norm_out, prm, metric, ws, yp_o
     return most
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
     """Prediction (11) of one output with its confidence (predictive standard deviation)."""
     xc = ws[WS_XMZ]
@@ -206,25 +210,26 @@ def _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
     sum_wyy = 0.0
     sum_conf = 0.0
     for k in range(nk):
-        row = Fd[k]
-        w = activation(row, off, n, xn, diag, kernel)[0]
-        if w <= cutoff or row[off[TRUST]] == 0.0:
+        w = activation(Fd, k, off, n, xn, diag, kernel)[0]
+        if w <= cutoff or Fd[k, off[TRUST]] == 0.0:
             continue
-        nr = int(row[off[N_REG]])
-        if row[off[N_DATA] + nr - 1] <= 2.0 * n:
+        nr = int(Fd[k, off[N_REG]])
+        if Fd[k, off[N_DATA] + nr - 1] <= 2.0 * n:
             nr -= 1
+        om = off[MEAN_X]
         for i in range(n):
-            xc[i] = xn[i] - row[off[MEAN_X] + i]
-        project(row, off, n, nr, xc, xu, s)
-        yk = row[off[BETA0]]
-        sig2 = 0.0
+            xc[i] = xn[i] - Fd[k, om + i]
+        project(Fd, k, off, n, nr, xc, xu, s)
+        yk = Fd[k, off[BETA0]]
+        ob = off[BETA]
         for i in range(nr):
-            yk += s[i] * row[off[BETA] + i]
-            if with_conf:
-                sig2 += s[i] * s[i] / row[off[SSS2] + i]
+            yk += s[i] * Fd[k, ob + i]
         if with_conf:
-            sig2 = (row[off[SUM_ECV2] + nr - 1] / (row[off[SUM_W] + nr - 1] - row[off[SSP]])
-                    * (1.0 + w * sig2))
+            sig2 = 0.0
+            for i in range(nr):
+                sig2 += s[i] * s[i] / Fd[k, off[SSS2] + i]
+            sig2 = (Fd[k, off[SUM_ECV2] + nr - 1]
+                    / (Fd[k, off[SUM_W] + nr - 1] - Fd[k, off[SSP]]) * (1.0 + w * sig2))
             sum_wyy += w * yk * yk
             sum_conf += w * sig2
         sum_wy += w * yk
@@ -236,7 +241,7 @@ def _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
     return y, conf
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def predict(F, counts, off, x, norm_in, norm_out, prm, cutoff, with_conf, ws, y_out, conf_out):
     """Prediction of all outputs at ``x``; returns ``ERR_X`` if x is not finite, else 0."""
     n = x.shape[0]
@@ -255,14 +260,14 @@ def predict(F, counts, off, x, norm_in, norm_out, prm, cutoff, with_conf, ws, y_
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def predict_many(F, counts, off, X, norm_in, norm_out, prm, cutoff, with_conf, ws, Y, C):
     """Row-wise :func:`predict` of ``X`` into ``Y`` and ``C``."""
     for t in range(X.shape[0]):
         predict(F, counts, off, X[t], norm_in, norm_out, prm, cutoff, with_conf, ws, Y[t], C[t])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def max_weights(F, counts, off, x, norm_in, prm, ws, out):
     """Largest activation (10) of each output's RFs at ``x``."""
     n = x.shape[0]
@@ -274,12 +279,12 @@ def max_weights(F, counts, off, x, norm_in, prm, ws, out):
     for d in range(out.shape[0]):
         wm = 0.0
         for k in range(counts[0, d]):
-            wm = max(wm, activation(F[d, k], off, n, xn, diag, kernel)[0])
+            wm = max(wm, activation(F[d], k, off, n, xn, diag, kernel)[0])
         out[d] = wm
 
 
-@njit(cache=True)
-def init_prior_rf(row, off, n, xn, beta0, slopes, weight, metric, prm):
+@njit(cache=True, error_model="numpy")
+def init_prior_rf(F, k, off, n, xn, beta0, slopes, weight, metric, prm):
     """RF that reproduces the linearised prior ``beta0 + slopes . (x - xn)`` (Algorithm 1).
 
     Its PLS state has ``n`` projections along the input axes (sign-aligned with the slopes),
@@ -288,20 +293,20 @@ def init_prior_rf(row, off, n, xn, beta0, slopes, weight, metric, prm):
     With ``weight > 2 n`` it is trustworthy and uses all projections at once; real data then
     refine it like any RF (the pseudo-points are forgotten at the rate lambda).
     """
-    init_rf(row, off, n, xn, beta0, n, metric[0], metric[1], metric[2], prm)
+    init_rf(F, k, off, n, xn, beta0, n, metric, prm)
     for k in range(n):
         sgn = 1.0 if slopes[k] >= 0.0 else -1.0
         kk = k * n + k
-        ss2 = weight / row[off[D] + kk]
-        row[off[U] + kk] = sgn
-        row[off[P] + kk] = sgn
-        row[off[SSS2] + k] = ss2
-        row[off[SSY] + k] = abs(slopes[k]) * ss2
-        row[off[BETA] + k] = abs(slopes[k])
-        row[off[SSX] + kk] = sgn * ss2
-        row[off[SXY] + kk] = slopes[k] * ss2
-        row[off[SUM_W] + k] = weight
-        row[off[N_DATA] + k] = weight
-        row[off[MEAN_X] + k] = xn[k]
-        row[off[VAR_X] + k] = 1.0 / row[off[D] + kk]
-    row[off[TRUST]] = 1.0
+        ss2 = weight / F[k, off[D] + kk]
+        F[k, off[U] + kk] = sgn
+        F[k, off[P] + kk] = sgn
+        F[k, off[SSS2] + k] = ss2
+        F[k, off[SSY] + k] = abs(slopes[k]) * ss2
+        F[k, off[BETA] + k] = abs(slopes[k])
+        F[k, off[SSX] + kk] = sgn * ss2
+        F[k, off[SXY] + kk] = slopes[k] * ss2
+        F[k, off[SUM_W] + k] = weight
+        F[k, off[N_DATA] + k] = weight
+        F[k, off[MEAN_X] + k] = xn[k]
+        F[k, off[VAR_X] + k] = 1.0 / F[k, off[D] + kk]
+    F[k, off[TRUST]] = 1.0

@@ -269,7 +269,7 @@ class LWPR:
         self._ensure_capacity(int(self._counts[0].max()) + 2)
         for d in np.flatnonzero(need):
             slopes = jac[d] * self._norm_in / self._norm_out[d]
-            kernels.init_prior_rf(self._F[d, self._counts[0, d]], self._off, self.n_in, xn,
+            kernels.init_prior_rf(self._F[d], self._counts[0, d], self._off, self.n_in, xn,
                                   y0[d] / self._norm_out[d], slopes, self._prior_weight,
                                   self._metric, self._prm)
             self._counts[0, d] += 1

@@ -106,7 +106,7 @@ class LWPRParams:
             _require(name, getattr(self, name), lambda v: v > 0, "> 0")
         _require("penalty", self.penalty, lambda v: v >= 0, ">= 0")
         _require("w_gen", self.w_gen, lambda v: 0 < v < 1, "in (0, 1)")
-        _require("w_prune", self.w_prune, lambda v: 0 < v, "> 0")
+        _require("w_prune", self.w_prune, lambda v: v > 0, "> 0")
         for name in ("init_lambda", "final_lambda", "tau_lambda"):
             _require(name, getattr(self, name), lambda v: 0 < v <= 1, "in (0, 1]")
         _require("add_threshold", self.add_threshold, lambda v: v > 0, "> 0")

@@ -1,6 +1,6 @@
 """Update steps of one receptive field (RF), compiled with numba.
 
-Each function works on one packed RF row (see :mod:`agents.lwpr.layout`) in the normalised
+Each function works on one packed RF row ``F[k]`` (see :mod:`agents.lwpr.layout`) in the normalised
 input/output space, in the order of the reference library (Klanke, Vijayakumar & Schaal 2008;
 Vijayakumar, D'Souza & Schaal 2005, "Incremental online learning in high dimensions"):
 
@@ -79,22 +79,22 @@ WS_DWDM, WS_DJ2DM, WS_DDWDMDM, WS_DDJ2DMDM, WS_DX, WS_PS, WS_PSE, WS_S = range(7
 WS_SIZES = (1, 1, 2, 1, 1, 1, 1, 2, 2, 2, 2, 1, 1, 1, 1)
 
 
-@njit(cache=True, inline="always")
-def activation(row, off, n, xn, diag, kernel):
+@njit(cache=True, error_model="numpy", inline="always")
+def activation(F, k, off, n, xn, diag, kernel):
     """Kernel weight (10) ``w`` of ``xn`` and ``dw/dq``, ``d2w/dq2`` in ``q = dx' D dx``."""
     oc = off[C]
     od = off[D]
     q = 0.0
     if diag:
         for i in range(n):
-            dxi = xn[i] - row[oc + i]
-            q += dxi * dxi * row[od + i * n + i]
+            dxi = xn[i] - F[k, oc + i]
+            q += dxi * dxi * F[k, od + i * n + i]
     else:
         for i in range(n):
             acc = 0.0
             for j in range(n):
-                acc += row[od + i * n + j] * (xn[j] - row[oc + j])
-            q += (xn[i] - row[oc + i]) * acc
+                acc += F[k, od + i * n + j] * (xn[j] - F[k, oc + j])
+            q += (xn[i] - F[k, oc + i]) * acc
     if kernel == KERNEL_GAUSSIAN:
         w = math.exp(-0.5 * q)
         return w, -0.5 * w, 0.25 * w
@@ -104,29 +104,29 @@ def activation(row, off, n, xn, diag, kernel):
     return u * u, -0.5 * u, 0.125
 
 
-@njit(cache=True)
-def update_means(row, off, n, xn, yn, w, xmz):
+@njit(cache=True, error_model="numpy")
+def update_means(F, k, off, n, xn, yn, w, xmz):
     """Forgetful weighted means of x (and variance) and y; writes ``x - mean`` into ``xmz``.
 
     Returns ``y - beta0``.
     """
-    swl = row[off[SUM_W]] * row[off[LAMBDA]]
+    swl = F[k, off[SUM_W]] * F[k, off[LAMBDA]]
     inv = 1.0 / (swl + w)
     om = off[MEAN_X]
     ov = off[VAR_X]
     for i in range(n):
-        mx = (swl * row[om + i] + w * xn[i]) * inv
-        row[om + i] = mx
+        mx = (swl * F[k, om + i] + w * xn[i]) * inv
+        F[k, om + i] = mx
         d = xn[i] - mx
         xmz[i] = d
-        row[ov + i] = (swl * row[ov + i] + w * d * d) * inv
-    b0 = (swl * row[off[BETA0]] + w * yn) * inv
-    row[off[BETA0]] = b0
+        F[k, ov + i] = (swl * F[k, ov + i] + w * d * d) * inv
+    b0 = (swl * F[k, off[BETA0]] + w * yn) * inv
+    F[k, off[BETA0]] = b0
     return yn - b0
 
 
-@njit(cache=True)
-def project(row, off, n, nreg, x, xu, s):
+@njit(cache=True, error_model="numpy", inline="always")
+def project(F, k, off, n, nreg, x, xu, s):
     """PLS projections ``s`` (length ``nreg``) of the centred input ``x``; ``xu`` is scratch."""
     ou = off[U]
     op = off[P]
@@ -135,21 +135,21 @@ def project(row, off, n, nreg, x, xu, s):
     for j in range(nreg):
         sj = 0.0
         for i in range(n):
-            sj += row[ou + j * n + i] * xu[i]
+            sj += F[k, ou + j * n + i] * xu[i]
         s[j] = sj
         if j < nreg - 1:
             for i in range(n):
-                xu[i] -= row[op + j * n + i] * sj
+                xu[i] -= F[k, op + j * n + i] * sj
 
 
-@njit(cache=True)
-def update_regression(row, off, n, x, y, w, xres, yres, e_cv, ytarget, xu):
+@njit(cache=True, error_model="numpy")
+def update_regression(F, k, off, n, x, y, w, xres, yres, e_cv, ytarget, xu, s):
     """One incremental PLS step with forgetting on the centred point (``x``, ``y``).
 
     Returns the RF's prediction after the step (offset included), the leave-one-out error
     of the projections in use and the training error.
     """
-    nreg = int(row[off[N_REG]])
+    nreg = int(F[k, off[N_REG]])
     ou, op, osxy, ossx = off[U], off[P], off[SXY], off[SSX]
     oss2, ossy, obeta, olam = off[SSS2], off[SSY], off[BETA], off[LAMBDA]
     osw, os_, ond, oecv = off[SUM_W], off[S], off[N_DATA], off[SUM_ECV2]
@@ -160,17 +160,17 @@ def update_regression(row, off, n, x, y, w, xres, yres, e_cv, ytarget, xu):
     for j in range(nreg):
         sj = 0.0
         for i in range(n):
-            sj += row[ou + j * n + i] * xres[j * n + i]
-        row[os_ + j] = sj
+            sj += F[k, ou + j * n + i] * xres[j * n + i]
+        F[k, os_ + j] = sj
         if j < nreg - 1:
             for i in range(n):
-                xres[(j + 1) * n + i] = xres[j * n + i] - row[op + j * n + i] * sj
+                xres[(j + 1) * n + i] = xres[j * n + i] - F[k, op + j * n + i] * sj
 
     acc = 0.0
     for j in range(nreg):
-        acc += row[obeta + j] * row[os_ + j]
+        acc += F[k, obeta + j] * F[k, os_ + j]
         yres[j] = acc
-        row[osw + j] = row[osw + j] * row[olam + j] + w
+        F[k, osw + j] = F[k, osw + j] * F[k, olam + j] + w
         e_cv[j] = y - acc
     ytarget[0] = y
     for j in range(nreg - 1):
@@ -178,69 +178,70 @@ def update_regression(row, off, n, x, y, w, xres, yres, e_cv, ytarget, xu):
 
     ws2_ss2 = 0.0
     for j in range(nreg):
-        lam = row[olam + j]
+        lam = F[k, olam + j]
         lam_slow = 0.9 + 0.1 * lam
         wyt = w * ytarget[j]
-        sj = row[os_ + j]
+        sj = F[k, os_ + j]
         wsj = w * sj
         unorm = 0.0
         for i in range(n):
-            v = row[osxy + j * n + i] * lam_slow + wyt * xres[j * n + i]
-            row[osxy + j * n + i] = v
+            v = F[k, osxy + j * n + i] * lam_slow + wyt * xres[j * n + i]
+            F[k, osxy + j * n + i] = v
             unorm += v * v
         if unorm > 1e-24:
             unorm = 1.0 / math.sqrt(unorm)
             for i in range(n):
-                row[ou + j * n + i] = unorm * row[osxy + j * n + i]
-        ss2 = lam * row[oss2 + j] + sj * wsj
-        row[oss2 + j] = ss2
-        row[ossy + j] = lam * row[ossy + j] + ytarget[j] * wsj
+                F[k, ou + j * n + i] = unorm * F[k, osxy + j * n + i]
+        ss2 = lam * F[k, oss2 + j] + sj * wsj
+        F[k, oss2 + j] = ss2
+        F[k, ossy + j] = lam * F[k, ossy + j] + ytarget[j] * wsj
         inv = 1.0 / ss2
-        row[obeta + j] = row[ossy + j] * inv
+        F[k, obeta + j] = F[k, ossy + j] * inv
         for i in range(n):
-            v = lam * row[ossx + j * n + i] + wsj * xres[j * n + i]
-            row[ossx + j * n + i] = v
-            row[op + j * n + i] = v * inv
+            v = lam * F[k, ossx + j * n + i] + wsj * xres[j * n + i]
+            F[k, ossx + j * n + i] = v
+            F[k, op + j * n + i] = v * inv
         ws2_ss2 += wsj * wsj * inv
-    row[off[SSP]] = row[olam + nreg - 1] * row[off[SSP]] + ws2_ss2
+    F[k, off[SSP]] = F[k, olam + nreg - 1] * F[k, off[SSP]] + ws2_ss2
 
-    s = row[os_ : os_ + nreg]
-    project(row, off, n, nreg, x, xu, s)
+    project(F, k, off, n, nreg, x, xu, s)
+    for j in range(nreg):
+        F[k, os_ + j] = s[j]
 
     # the last projection is used only once it has seen more than 2 n points
-    n_use = nreg if row[ond + nreg - 1] > 2.0 * n else nreg - 1
+    n_use = nreg if F[k, ond + nreg - 1] > 2.0 * n else nreg - 1
     ypred = 0.0
     for j in range(n_use):
-        ypred += row[obeta + j] * row[os_ + j]
+        ypred += F[k, obeta + j] * F[k, os_ + j]
     e_cv_r = e_cv[n_use - 1] if n_use > 0 else y
     e = y - ypred
 
-    if row[ond] * (1.0 - row[olam]) > 0.1:
-        row[off[SUM_E2]] = row[off[SUM_E2]] * row[olam + nreg - 1] + w * e * e
+    if F[k, ond] * (1.0 - F[k, olam]) > 0.1:
+        F[k, off[SUM_E2]] = F[k, off[SUM_E2]] * F[k, olam + nreg - 1] + w * e * e
         for j in range(nreg):
-            row[oecv + j] = row[oecv + j] * row[olam + j] + w * e_cv[j] * e_cv[j]
+            F[k, oecv + j] = F[k, oecv + j] * F[k, olam + j] + w * e_cv[j] * e_cv[j]
 
-    if row[ond] > 2.0 * n:
-        row[off[TRUST]] = 1.0
-    return ypred + row[off[BETA0]], e_cv_r, e
+    if F[k, ond] > 2.0 * n:
+        F[k, off[TRUST]] = 1.0
+    return ypred + F[k, off[BETA0]], e_cv_r, e
 
 
-@njit(cache=True)
-def _dist_derivatives(row, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2,
+@njit(cache=True, error_model="numpy")
+def _dist_derivatives(F, k, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2,
                       dwdm, dj2dm, ddwdmdm, ddj2dmdm):
     """Derivatives of w and of the penalty of (13) in the upper-triangular entries of M."""
     om = off[M]
     od = off[D]
     if diag:
         for a in range(n):
-            k = a * n + a
-            aux = 2.0 * row[om + k]
+            ij = a * n + a
+            aux = 2.0 * F[k, om + ij]
             dq = dx[a] * dx[a] * aux
-            dwdm[k] = dq * dwdq
-            dj2dm[k] = pen2 * row[od + k] * aux
+            dwdm[ij] = dq * dwdq
+            dj2dm[ij] = pen2 * F[k, od + ij] * aux
             if meta:
-                ddwdmdm[k] = ddwdqdq * dq * dq + 2.0 * dwdq * dx[a] * dx[a]
-                ddj2dmdm[k] = pen2 * (2.0 * row[od + k] + aux * aux)
+                ddwdmdm[ij] = ddwdqdq * dq * dq + 2.0 * dwdq * dx[a] * dx[a]
+                ddj2dmdm[ij] = pen2 * (2.0 * F[k, od + ij] + aux * aux)
         return
     for a in range(n):
         for m in range(a, n):
@@ -248,43 +249,43 @@ def _dist_derivatives(row, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2,
             sum_aux = 0.0
             sum_aux1 = 0.0
             for i in range(a, n):
-                m_ai = row[om + a * n + i]
+                m_ai = F[k, om + a * n + i]
                 dq += dx[i] * m_ai
-                sum_aux += row[od + i * n + m] * m_ai
+                sum_aux += F[k, od + i * n + m] * m_ai
                 sum_aux1 += (2.0 if i == m else 1.0) * m_ai * m_ai
             dq *= 2.0 * dx[m]
-            k = a * n + m
-            dwdm[k] = dq * dwdq
-            dj2dm[k] = 2.0 * pen2 * sum_aux
+            ij = a * n + m
+            dwdm[ij] = dq * dwdq
+            dj2dm[ij] = 2.0 * pen2 * sum_aux
             if meta:
-                ddwdmdm[k] = ddwdqdq * dq * dq + 2.0 * dwdq * dx[m] * dx[m]
-                ddj2dmdm[k] = 2.0 * pen2 * (row[od + m * n + m] + sum_aux1)
+                ddwdmdm[ij] = ddwdqdq * dq * dq + 2.0 * dwdq * dx[m] * dx[m]
+                ddj2dmdm[ij] = 2.0 * pen2 * (F[k, od + m * n + m] + sum_aux1)
 
 
-@njit(cache=True)
-def _step_entry(row, off, k, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m):
+@njit(cache=True, error_model="numpy")
+def _step_entry(F, k, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m):
     """Gradient step (12) on one entry of M; with meta learning the incremental
     delta-bar-delta rule (Sutton 1992) adapts its rate. Returns True if the rate was halved."""
     oa = off[ALPHA]
     if meta:
-        aux = meta_rate * trans_mul * djdm * row[off[HM] + k]
+        aux = meta_rate * trans_mul * djdm * F[k, off[HM] + ij]
         aux = min(0.1, max(-0.1, aux))
-        b = min(10.0, max(-10.0, row[off[B] + k] - aux))
-        row[off[B] + k] = b
+        b = min(10.0, max(-10.0, F[k, off[B] + ij] - aux))
+        F[k, off[B] + ij] = b
         alpha = math.exp(b)
-        row[oa + k] = alpha
+        F[k, oa + ij] = alpha
         aux = max(0.0, 1.0 - alpha * ddjdmdm * trans_mul)
-        row[off[HM] + k] = row[off[HM] + k] * aux - alpha * trans_mul * djdm
-    delta = row[oa + k] * trans_mul * djdm
+        F[k, off[HM] + ij] = F[k, off[HM] + ij] * aux - alpha * trans_mul * djdm
+    delta = F[k, oa + ij] * trans_mul * djdm
     if delta > 0.1 * max_m:
-        row[oa + k] *= 0.5
+        F[k, oa + ij] *= 0.5
         return True
-    row[off[M] + k] -= delta
+    F[k, off[M] + ij] -= delta
     return False
 
 
-@njit(cache=True)
-def update_distance_metric(row, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws):
+@njit(cache=True, error_model="numpy")
+def update_distance_metric(F, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws):
     """Stochastic gradient step (12) on M (D = M^T M) for the penalised leave-one-out cost (13).
 
     The leave-one-out cost uses the PLS sufficient statistics (Vijayakumar et al. 2005,
@@ -292,13 +293,13 @@ def update_distance_metric(row, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws):
     "transient multiplier" ``min(1, (sum_e2 / sum_e_cv2)^4)`` of the reference library.
     Returns that multiplier.
     """
-    nreg = int(row[off[N_REG]])
+    nreg = int(F[k, off[N_REG]])
     diag = prm[PRM_DIAG_ONLY] != 0.0
     meta = prm[PRM_META] != 0.0
     olam, ond, os_, oss2 = off[LAMBDA], off[N_DATA], off[S], off[SSS2]
     oh, or_ = off[H], off[R]
-    lam0 = row[olam]
-    if row[ond] * (1.0 - lam0) <= 0.1:
+    lam0 = F[k, olam]
+    if F[k, ond] * (1.0 - lam0) <= 0.1:
         return 0.0
     dx, ps, pse = ws[WS_DX], ws[WS_PS], ws[WS_PSE]
     dwdm, dj2dm, ddwdmdm, ddj2dmdm = ws[WS_DWDM], ws[WS_DJ2DM], ws[WS_DDWDMDM], ws[WS_DDJ2DMDM]
@@ -306,27 +307,27 @@ def update_distance_metric(row, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws):
     e_cv2 = e_cv * e_cv
     h = 0.0
     for i in range(nreg):
-        if row[ond + i] * (1.0 - lam0) > 0.1:
-            h += row[os_ + i] * row[os_ + i] / row[oss2 + i]
+        if F[k, ond + i] * (1.0 - lam0) > 0.1:
+            h += F[k, os_ + i] * F[k, os_ + i] / F[k, oss2 + i]
     h *= w
-    sw = row[off[SUM_W]]
+    sw = F[k, off[SUM_W]]
     if nreg == 1:
-        e_loo = row[off[SUM_ECV2]]
-    elif row[ond + nreg - 1] > 2.0 * n:
-        e_loo = row[off[SUM_ECV2] + nreg - 1]
+        e_loo = F[k, off[SUM_ECV2]]
+    elif F[k, ond + nreg - 1] > 2.0 * n:
+        e_loo = F[k, off[SUM_ECV2] + nreg - 1]
     else:
-        e_loo = row[off[SUM_ECV2] + nreg - 2]
-    trans_mul = row[off[SUM_E2]] / (e_loo + 1e-10)
+        e_loo = F[k, off[SUM_ECV2] + nreg - 2]
+    trans_mul = F[k, off[SUM_E2]] / (e_loo + 1e-10)
     trans_mul *= trans_mul
     trans_mul *= trans_mul
     trans_mul = min(trans_mul, 1.0)
 
     dj1dw = -e_loo / sw + e_cv2
     for i in range(nreg):
-        if row[ond + i] * (1.0 - lam0) > 0.1:
-            ps[i] = row[os_ + i] / row[oss2 + i]
+        if F[k, ond + i] * (1.0 - lam0) > 0.1:
+            ps[i] = F[k, os_ + i] / F[k, oss2 + i]
             pse[i] = e * ps[i]
-            dj1dw -= 2.0 * pse[i] * row[oh + i] + 2.0 * ps[i] * ps[i] * row[or_ + i]
+            dj1dw -= 2.0 * pse[i] * F[k, oh + i] + 2.0 * ps[i] * ps[i] * F[k, or_ + i]
         else:
             ps[i] = 0.0
             pse[i] = 0.0
@@ -334,117 +335,117 @@ def update_distance_metric(row, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws):
     w_sw = w / sw
     oc = off[C]
     for i in range(n):
-        dx[i] = xn[i] - row[oc + i]
+        dx[i] = xn[i] - F[k, oc + i]
     pen2 = 2.0 * prm[PRM_PENALTY] / n
-    _dist_derivatives(row, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2,
+    _dist_derivatives(F, k, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2,
                       dwdm, dj2dm, ddwdmdm, ddj2dmdm)
 
     ddj1dwdw = 0.0
     if meta:
         s_pse = 0.0
         for i in range(nreg):
-            s_pse += row[os_ + i] * pse[i]
+            s_pse += F[k, os_ + i] * pse[i]
         ddj1dwdw = 2.0 * (e2 * h / w - e_cv2 / sw) + e_loo / (sw * sw)
         for i in range(nreg):
-            ddj1dwdw += 4.0 * (pse[i] / sw + ps[i] * s_pse) * row[oh + i]
+            ddj1dwdw += 4.0 * (pse[i] / sw + ps[i] * s_pse) * F[k, oh + i]
         ddj1dwdw /= sw
 
     om = off[M]
     max_m = 0.0
     for a in range(n):
         for b in range(a, a + 1 if diag else n):
-            max_m = max(max_m, abs(row[om + a * n + b]))
+            max_m = max(max_m, abs(F[k, om + a * n + b]))
     meta_rate = prm[PRM_META_RATE]
     for a in range(n):
         for b in range(a, a + 1 if diag else n):
-            k = a * n + b
-            djdm = w_sw * dj2dm[k] + dwdm[k] * dj1dw
+            ij = a * n + b
+            djdm = w_sw * dj2dm[ij] + dwdm[ij] * dj1dw
             ddjdmdm = 0.0
             if meta:
-                ddjdmdm = w_sw * ddj2dmdm[k] + ddwdmdm[k] * dj1dw + dwdm[k] * dwdm[k] * ddj1dwdw
-            _step_entry(row, off, k, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m)
-    metric_from_factor(row, off, n, diag)
+                ddjdmdm = w_sw * ddj2dmdm[ij] + ddwdmdm[ij] * dj1dw + dwdm[ij] * dwdm[ij] * ddj1dwdw
+            _step_entry(F, k, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m)
+    metric_from_factor(F, k, off, n, diag)
 
     for i in range(nreg):
-        if row[ond + i] * (1.0 - lam0) <= 0.1:
+        if F[k, ond + i] * (1.0 - lam0) <= 0.1:
             continue
-        lam = row[olam + i]
-        si = row[os_ + i]
-        row[oh + i] = lam * row[oh + i] + (w / (1.0 - h)) * si * e_cv * trans_mul
-        row[or_ + i] = lam * row[or_ + i] + (w * w * e_cv2 / (1.0 - h)) * si * si * trans_mul
+        lam = F[k, olam + i]
+        si = F[k, os_ + i]
+        F[k, oh + i] = lam * F[k, oh + i] + (w / (1.0 - h)) * si * e_cv * trans_mul
+        F[k, or_ + i] = lam * F[k, or_ + i] + (w * w * e_cv2 / (1.0 - h)) * si * si * trans_mul
     return trans_mul
 
 
-@njit(cache=True)
-def metric_from_factor(row, off, n, diag):
+@njit(cache=True, error_model="numpy")
+def metric_from_factor(F, k, off, n, diag):
     """D = M^T M from the upper-triangular M."""
     om = off[M]
     od = off[D]
     if diag:
         for a in range(n):
-            v = row[om + a * n + a]
-            row[od + a * n + a] = v * v
+            v = F[k, om + a * n + a]
+            F[k, od + a * n + a] = v * v
         return
     for i in range(n):
         for j in range(i + 1):
             acc = 0.0
-            for k in range(j + 1):
-                acc += row[om + k * n + i] * row[om + k * n + j]
-            row[od + i * n + j] = acc
-            row[od + j * n + i] = acc
+            for q in range(j + 1):
+                acc += F[k, om + q * n + i] * F[k, om + q * n + j]
+            F[k, od + i * n + j] = acc
+            F[k, od + j * n + i] = acc
 
 
-@njit(cache=True)
-def check_add_projection(row, off, n, prm):
+@njit(cache=True, error_model="numpy")
+def check_add_projection(F, k, off, n, prm):
     """Add a PLS projection when the leave-one-out error of the last one fell below
     ``add_threshold`` times that of the one before, both projections having seen enough data.
     """
-    nreg = int(row[off[N_REG]])
+    nreg = int(F[k, off[N_REG]])
     if nreg >= n or nreg < 2:
         return
     osw, oecv, ond, olam = off[SUM_W], off[SUM_ECV2], off[N_DATA], off[LAMBDA]
-    mse_last = row[oecv + nreg - 1] / row[osw + nreg - 1] + 1e-10
-    mse_prev = row[oecv + nreg - 2] / row[osw + nreg - 2] + 1e-10
+    mse_last = F[k, oecv + nreg - 1] / F[k, osw + nreg - 1] + 1e-10
+    mse_prev = F[k, oecv + nreg - 2] / F[k, osw + nreg - 2] + 1e-10
     if (
         mse_last < prm[PRM_ADD_THRESHOLD] * mse_prev
-        and row[ond + nreg - 1] > 0.99 * row[ond]
-        and row[ond + nreg - 1] * (1.0 - row[olam + nreg - 1]) > 0.5
+        and F[k, ond + nreg - 1] > 0.99 * F[k, ond]
+        and F[k, ond + nreg - 1] * (1.0 - F[k, olam + nreg - 1]) > 0.5
     ):
-        row[off[SSS2] + nreg] = prm[PRM_INIT_S2]
-        row[off[U] + nreg * n + nreg] = 1.0
-        row[off[P] + nreg * n + nreg] = 1.0
-        row[osw + nreg] = 1e-10
-        row[olam + nreg] = prm[PRM_INIT_LAMBDA]
-        row[off[N_REG]] = nreg + 1
-        row[off[SSP]] = 0.0
+        F[k, off[SSS2] + nreg] = prm[PRM_INIT_S2]
+        F[k, off[U] + nreg * n + nreg] = 1.0
+        F[k, off[P] + nreg * n + nreg] = 1.0
+        F[k, osw + nreg] = 1e-10
+        F[k, olam + nreg] = prm[PRM_INIT_LAMBDA]
+        F[k, off[N_REG]] = nreg + 1
+        F[k, off[SSP]] = 0.0
 
 
-@njit(cache=True)
-def init_rf(row, off, n, xn, beta0, nreg, d_init, m_init, alpha_init, prm):
-    """Reset ``row`` to a new RF centred at ``xn`` with offset ``beta0``, ``nreg`` projections
-    along the first input axes, distance metric ``d_init = m_init^T m_init`` and learning
-    rates ``alpha_init`` (all flattened n*n)."""
-    row[:] = 0.0
+@njit(cache=True, error_model="numpy")
+def init_rf(F, k, off, n, xn, beta0, nreg, metric, prm):
+    """Reset RF ``k`` to a new RF centred at ``xn`` with offset ``beta0``, ``nreg`` projections
+    along the first input axes, and the distance metric D, its factor M and the learning
+    rates from the rows of ``metric`` (flattened n*n each)."""
+    F[k, :] = 0.0
     for i in range(n * n):
-        row[off[D] + i] = d_init[i]
-        row[off[M] + i] = m_init[i]
-        row[off[ALPHA] + i] = alpha_init[i]
+        F[k, off[D] + i] = metric[0, i]
+        F[k, off[M] + i] = metric[1, i]
+        F[k, off[ALPHA] + i] = metric[2, i]
     for a in range(n):
         for b in range(a, n):
-            row[off[B] + a * n + b] = math.log(row[off[ALPHA] + a * n + b] + 1e-10)
+            F[k, off[B] + a * n + b] = math.log(F[k, off[ALPHA] + a * n + b] + 1e-10)
     for i in range(n):
-        row[off[C] + i] = xn[i]
-    row[off[BETA0]] = beta0
-    row[off[N_REG]] = nreg
+        F[k, off[C] + i] = xn[i]
+    F[k, off[BETA0]] = beta0
+    F[k, off[N_REG]] = nreg
     for i in range(nreg):
-        row[off[SSS2] + i] = prm[PRM_INIT_S2]
-        row[off[U] + i * n + i] = 1.0
-        row[off[P] + i * n + i] = 1.0
-        row[off[SUM_W] + i] = 1e-10
-        row[off[N_DATA] + i] = 1e-10
-        row[off[LAMBDA] + i] = prm[PRM_INIT_LAMBDA]
+        F[k, off[SSS2] + i] = prm[PRM_INIT_S2]
+        F[k, off[U] + i * n + i] = 1.0
+        F[k, off[P] + i * n + i] = 1.0
+        F[k, off[SUM_W] + i] = 1e-10
+        F[k, off[N_DATA] + i] = 1e-10
+        F[k, off[LAMBDA] + i] = prm[PRM_INIT_LAMBDA]
 
 
-def workspace(n: int) -> tuple[np.ndarray, ...]:
-    """Scratch vectors for the kernels (allocated once per model)."""
-    return tuple(np.zeros((1, n, n * n)[c]) for c in WS_SIZES)
+def workspace(n: int) -> np.ndarray:
+    """Scratch vectors for the kernels, one row each (allocated once per model)."""
+    return np.zeros((len(WS_SIZES), n * n))
