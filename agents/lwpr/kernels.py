@@ -27,6 +27,7 @@ from agents.lwpr.rf import (
     PRM_FINAL_LAMBDA,
     PRM_KERNEL,
     PRM_MAX_RFS,
+    PRM_PRUNE_LARGER,
     PRM_TAU_LAMBDA,
     PRM_UPDATE_D,
     PRM_W_GEN,
@@ -186,10 +187,13 @@ def update(F, counts, stats, off, x, y, norm_in, norm_out, prm, metric, ws, yp_o
                 counts[0, d] = nk + 1
         elif w_sec > prm[PRM_W_PRUNE]:
             # paper (Section 3): of two overlapping RFs the one with the smaller receptive
-            # field, i.e. the larger trace(D), is pruned
+            # field, i.e. the larger trace(D), is pruned; the reference C code the other one
             tr_max = _trace_d(F[d], ind_max, off, n)
             tr_sec = _trace_d(F[d], ind_sec, off, n)
-            prune = ind_max if tr_max > tr_sec else ind_sec
+            if prm[PRM_PRUNE_LARGER] != 0.0:
+                prune = ind_max if tr_max < tr_sec else ind_sec
+            else:
+                prune = ind_max if tr_max > tr_sec else ind_sec
             last = nk - 1
             if prune < last:
                 F[d, prune, :] = F[d, last, :]

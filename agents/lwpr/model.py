@@ -24,10 +24,11 @@ class LWPR:
     the weighted mean (11) of the local predictions. ``D_k = M_k^T M_k`` is learned by
     stochastic gradient descent (12) on the penalised leave-one-out cost (13). The algorithm,
     the order of its steps and the defaults follow the reference C library (Klanke,
-    Vijayakumar & Schaal 2008), with one deliberate difference: of two RFs that are both
-    activated more than ``w_prune`` the one with the *smaller* receptive field (larger
-    trace(D)) is pruned, as the paper says (Section 3); the reference C code prunes the
-    larger one (its source marks that line as unchecked).
+    Vijayakumar & Schaal 2008), with one deliberate difference by default: of two RFs that
+    are both activated more than ``w_prune`` the one with the *smaller* receptive field
+    (larger trace(D)) is pruned, as the paper says (Section 3); the reference C code prunes
+    the larger one (its source marks that line as unchecked). ``prune="larger"`` selects the
+    C behaviour.
 
     An update of an output: every RF with weight above 0.001 updates its means, PLS statistics
     and (``update_D``) its metric, may add a projection, and then ages (forgetting factor

@@ -38,9 +38,12 @@ class LWPRParams:
     :param meta_rate: learning rate of the meta learning (default ``250.0``)
     :param penalty: penalty gamma of the cost (13) on large D (default ``1e-06``)
     :param w_gen: a new RF is created when no RF is activated more than this (default ``0.1``)
-    :param w_prune: of two RFs both activated more than this, the one with the smaller
-        receptive field (larger trace(D)) is pruned, as the paper says; the reference C code
-        prunes the other one (default ``1.0``)
+    :param w_prune: of two RFs both activated more than this, one is pruned (see ``prune``)
+        (default ``1.0``)
+    :param prune: which of the two is pruned: ``"smaller"``, the smaller receptive field
+        (larger trace(D)), as the paper (Section 3) and the reference Matlab code say, or
+        ``"larger"``, the larger field, as the reference C code does (its source marks the
+        line as unchecked) (default ``'smaller'``)
     :param init_lambda: initial forgetting factor of the PLS statistics (default ``0.999``)
     :param final_lambda: final forgetting factor (default ``0.99999``)
     :param tau_lambda: annealing rate, ``lambda <- tau*lambda + final*(1-tau)`` per point
@@ -73,6 +76,7 @@ class LWPRParams:
     penalty: float = 1e-6
     w_gen: float = 0.1
     w_prune: float = 1.0
+    prune: str = "smaller"
     init_lambda: float = 0.999
     final_lambda: float = 0.99999
     tau_lambda: float = 0.9999
@@ -110,6 +114,8 @@ class LWPRParams:
         for name in ("init_lambda", "final_lambda", "tau_lambda"):
             _require(name, getattr(self, name), lambda v: 0 < v <= 1, "in (0, 1]")
         _require("add_threshold", self.add_threshold, lambda v: v > 0, "> 0")
+        if self.prune not in ("smaller", "larger"):
+            raise ValueError(f"prune={self.prune!r} must be 'smaller' or 'larger'")
         if self.kernel.lower() not in KERNELS:
             raise ValueError(f"kernel={self.kernel!r} is not one of {sorted(KERNELS)}")
         if self.max_rfs is not None and (int(self.max_rfs) != self.max_rfs or self.max_rfs < 1):
@@ -137,6 +143,7 @@ class LWPRParams:
         v[rf.PRM_UPDATE_D] = float(bool(self.update_D))
         v[rf.PRM_KERNEL] = KERNELS[self.kernel.lower()]
         v[rf.PRM_MAX_RFS] = -1.0 if self.max_rfs is None else float(self.max_rfs)
+        v[rf.PRM_PRUNE_LARGER] = float(self.prune == "larger")
         return v
 
     def to_json(self) -> str:

@@ -1,0 +1,39 @@
+"""Shared fixtures of the LWPR tests."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.lwpr import LWPR
+
+StateFn = Callable[[LWPR], dict[str, np.ndarray]]
+
+
+@pytest.fixture
+def state_of(tmp_path: Path) -> StateFn:
+    """Returns a function giving everything :meth:`LWPR.save` writes, as arrays."""
+    counter = iter(range(10**6))
+
+    def state(model: LWPR) -> dict[str, np.ndarray]:
+        path = tmp_path / f"state{next(counter)}.npz"
+        model.save(path)
+        with np.load(path, allow_pickle=False) as f:
+            return {k: f[k] for k in f.files}
+
+    return state
+
+
+def assert_same_state(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> None:
+    """Two saved states are identical, array by array."""
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+@pytest.fixture
+def same_state() -> Callable[[dict[str, np.ndarray], dict[str, np.ndarray]], None]:
+    return assert_same_state
