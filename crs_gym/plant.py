@@ -119,8 +119,14 @@ class A460Plant:
         return qdd
 
     def tool_position(self) -> NDArray[np.float64]:
-        """The tool point in the world (m)."""
-        return np.array(pb.getLinkState(self.robot, self.tool_link, physicsClientId=self._cid)[4])
+        """The tool point in the world (m), from PyBullet's forward kinematics of the current state.
+
+        (Without ``computeForwardKinematics`` PyBullet returns the link frame of the step's start.)
+        """
+        state = pb.getLinkState(
+            self.robot, self.tool_link, computeForwardKinematics=1, physicsClientId=self._cid
+        )
+        return np.array(state[4])
 
     def inverse_dynamics(
         self, q: NDArray[np.float64], qd: NDArray[np.float64], qdd: NDArray[np.float64]
