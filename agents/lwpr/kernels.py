@@ -298,19 +298,19 @@ def init_prior_rf(F, k, off, n, xn, beta0, slopes, weight, metric, prm):
     refine it like any RF (the pseudo-points are forgotten at the rate lambda).
     """
     init_rf(F, k, off, n, xn, beta0, n, metric, prm)
-    for k in range(n):
-        sgn = 1.0 if slopes[k] >= 0.0 else -1.0
-        kk = k * n + k
-        ss2 = weight / F[k, off[D] + kk]
-        F[k, off[U] + kk] = sgn
-        F[k, off[P] + kk] = sgn
-        F[k, off[SSS2] + k] = ss2
-        F[k, off[SSY] + k] = abs(slopes[k]) * ss2
-        F[k, off[BETA] + k] = abs(slopes[k])
-        F[k, off[SSX] + kk] = sgn * ss2
-        F[k, off[SXY] + kk] = slopes[k] * ss2
-        F[k, off[SUM_W] + k] = weight
-        F[k, off[N_DATA] + k] = weight
-        F[k, off[MEAN_X] + k] = xn[k]
-        F[k, off[VAR_X] + k] = 1.0 / F[k, off[D] + kk]
+    for a in range(n):
+        sgn = 1.0 if slopes[a] >= 0.0 else -1.0
+        aa = a * n + a
+        ss2 = weight / F[k, off[D] + aa]
+        F[k, off[U] + aa] = sgn
+        F[k, off[P] + aa] = sgn
+        F[k, off[SSS2] + a] = ss2
+        F[k, off[SSY] + a] = abs(slopes[a]) * ss2
+        F[k, off[BETA] + a] = abs(slopes[a])
+        F[k, off[SSX] + aa] = sgn * ss2
+        F[k, off[SXY] + aa] = slopes[a] * ss2
+        F[k, off[SUM_W] + a] = weight
+        F[k, off[N_DATA] + a] = weight
+        F[k, off[MEAN_X] + a] = xn[a]
+        F[k, off[VAR_X] + a] = 1.0 / F[k, off[D] + aa]
     F[k, off[TRUST]] = 1.0
