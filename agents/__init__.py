@@ -4,7 +4,7 @@
 lists them.
 """
 
-from agents import ff, pd  # noqa: F401  (registers the agents)
+from agents import ct, ff, lwpr_ff, pd  # noqa: F401  (registers the agents)
 from agents.base import Agent, ControlSpec, agent_names, make_agent
 
 __all__ = ["Agent", "ControlSpec", "agent_names", "make_agent"]

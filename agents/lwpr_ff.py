@@ -1,0 +1,311 @@
+"""LWPR feedforward control: a learned inverse-dynamics map plus PD feedback (paper Sec. 4-5).
+
+The feedforward of eq. (3) comes from an LWPR model of the map (16)
+``(q, qd, qdd) -> v_m`` evaluated on the desired trajectory, instead of the nominal model of
+eq. (5). The model learns online from what the arm did: every ``update_every``-th control
+period (10: the paper's 100 Hz) it is updated with the measured angles, the filtered measured
+velocity and the desired acceleration as input and the applied (clipped) volts as output.
+
+The applied volts include the PD feedback, so the map absorbs the feedback's contribution:
+the feedforward for a state becomes the total command that was needed there, and the
+feedback's share shrinks cycle by cycle (the paper's design, kept here).
+
+Initialisations (option ``init``, paper Sec. 5.3):
+
+========= ================================================================================
+``rbd``    Algorithm 1 with the full nominal model in volts as the prior; slopes (14) from
+           Pinocchio's analytic derivatives, or the perturbation (15) with
+           ``prior_derivatives="numeric"``
+``gravity`` Algorithm 1 with the nominal gravity volts ``R/(N Kt) G(q)`` only
+``mb``     trained on motor-babbling data (:mod:`agents.babbling`) before the run, no prior
+``none``   an empty model, no prior
+``load``   a model saved by :meth:`LWPRFFAgent.save` (``model_path``), with its prior
+========= ================================================================================
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from agents.babbling import BabblingData, babble
+from agents.base import Agent, ControlSpec, Obs, Volts, register_agent, split_obs
+from agents.filters import CUTOFF_HZ_DEFAULT, VelocityFilter
+from agents.lwpr import LWPR, kernels, rf
+from agents.model import RigidBodyModel
+from agents.nominal import nominal_model
+from agents.pd import KD_DEFAULT, KP_DEFAULT, Feedback
+from agents.runner import DEFAULT_ENV_ID
+
+Array = NDArray[np.float64]
+
+INITS = ("rbd", "gravity", "mb", "none", "load")
+PRIOR_DERIVATIVES = ("analytic", "numeric")
+
+#: Input normalisation of ``x = (q, qd, qdd_d)`` (rad, rad/s, rad/s^2): about the peak-to-peak
+#: range of each on the figure-8 at Tc = 8 s (joint angles 0.4, 0.6, 1.0 rad; speeds 0.6, 0.6,
+#: 1.0 rad/s; accelerations 1.0, 0.6, 1.0 rad/s^2), rounded to 0.5 so that one normalised unit
+#: is a comparable fraction of the task in every input.
+NORM_IN_DEFAULT = (0.5,) * 9
+#: LWPR hyper-parameters (:class:`agents.lwpr.LWPRParams`) this agent starts from; the option
+#: ``lwpr={...}`` overrides any of them. ``norm_out`` 5 V is the size of the volts the figure-8
+#: needs (gravity and back-EMF, up to about 10 V). ``init_D`` and ``w_gen`` set how wide a new
+#: receptive field is and how far apart they are created: with D = 4 (width 0.5 normalised
+#: units, a quarter of the task's range) the figure-8 is covered by a bounded number of RFs.
+LWPR_DEFAULTS: dict[str, Any] = {
+    "norm_in": list(NORM_IN_DEFAULT),
+    "norm_out": 5.0,
+    "init_D": 4.0,
+    "init_alpha": 10.0,
+    "w_gen": 0.2,
+    "w_prune": 0.9,
+    "penalty": 1e-6,
+    "diag_only": True,
+    "update_D": True,
+    "meta": False,
+    "init_lambda": 0.999,
+    "final_lambda": 0.99999,
+    "tau_lambda": 0.9999,
+}
+
+
+_BUGGY_INIT_PRIOR_RF = kernels.init_prior_rf
+
+
+def _init_prior_rf_in_row(
+    Fd: Array, k: int, off: Any, n: int, xn: Array, beta0: float, *args: Any
+) -> None:
+    """``kernels.init_prior_rf`` writing the new RF into row ``k`` (workaround, see below).
+
+    The library's kernel (as of commit f123557) reuses the name ``k`` for its loop over input
+    axes, so it writes axis ``a``'s prior statistics into RF row ``a`` of the output (corrupting
+    RFs ``0..n-1``), marks row ``n-1`` trustworthy and leaves the new RF untrusted, predicting
+    nothing. Run it on ``n`` copies of the fresh RF row and merge what each axis row gained;
+    with a fixed kernel the merge is the kernel's own row, so this stays correct.
+    """
+    fresh = np.zeros((1, Fd.shape[1]))
+    metric, prm = args[-2], args[-1]
+    rf.init_rf(fresh, 0, off, n, xn, beta0, n, metric, prm)
+    scratch = np.repeat(fresh, n, axis=0)
+    _BUGGY_INIT_PRIOR_RF(scratch, 0, off, n, xn, beta0, *args)
+    row = fresh[0].copy()
+    for a in range(n):
+        changed = scratch[a] != fresh[0]
+        row[changed] = scratch[a, changed]
+    Fd[k] = row
+
+
+class _LWPR(LWPR):
+    """:class:`LWPR` whose Algorithm-1 RFs go where they belong (:func:`_init_prior_rf_in_row`)."""
+
+    def _apply_prior(self, x: Array) -> None:
+        kernels.init_prior_rf = _init_prior_rf_in_row
+        try:
+            super()._apply_prior(x)
+        finally:
+            kernels.init_prior_rf = _BUGGY_INIT_PRIOR_RF
+
+
+def _prior(kind: str, derivatives: str, model: RigidBodyModel) -> tuple[Any, Any]:
+    """``(prior, prior_jacobian)`` for :class:`LWPR` (Algorithm 1): the nominal model in volts
+    (``rbd``) or its gravity term (``gravity``); ``(None, None)`` for no prior."""
+    if kind not in ("rbd", "gravity"):
+        return None, None
+    n = model.n_joints
+
+    if kind == "rbd":
+
+        def prior(x: Array) -> Array:
+            return model.volts(x[:n], x[n : 2 * n], x[2 * n :])
+
+        def prior_jacobian(x: Array) -> tuple[Array, Array]:
+            return model.volts_derivatives(x[:n], x[n : 2 * n], x[2 * n :])
+
+    else:
+
+        def prior(x: Array) -> Array:
+            return model.gravity_volts(x[:n])
+
+        def prior_jacobian(x: Array) -> tuple[Array, Array]:
+            return model.gravity_volts_derivatives(x[:n])
+
+    return prior, (prior_jacobian if derivatives == "analytic" else None)
+
+
+def _choice(name: str, value: str, valid: tuple[str, ...]) -> str:
+    if value not in valid:
+        raise ValueError(f"{name}={value!r} must be one of {list(valid)}")
+    return value
+
+
+@register_agent
+class LWPRFFAgent(Agent):
+    """``u = u_FF + u_FB`` (3) with ``u_FF = f_LWPR(q_d, qd_d, qdd_d)`` (16) and PD (4).
+
+    Trains online (every ``update_every``-th period) on ``(q, qd_f, qdd_d) -> u`` with ``q``
+    the measured angles, ``qd_f`` the Butterworth-filtered measured velocity
+    (:class:`agents.filters.VelocityFilter`) and ``u`` the applied, clipped command. Call
+    :meth:`observe` after :meth:`act` with the same observation (it uses the ``qd_f`` that
+    :meth:`act` computed).
+
+    :param init: ``"rbd"``, ``"gravity"``, ``"mb"``, ``"none"`` or ``"load"`` (module docs).
+    :param kp: proportional gain(s) (V/rad), as FF.
+    :param kd: derivative gain(s) on the velocity error (V s/rad), as FF.
+    :param update_every: control periods per model update (10: 100 Hz, the paper's; 1: every
+        sample).
+    :param cutoff_hz: cutoff of the velocity filter for the training inputs (Hz).
+    :param prior_derivatives: ``"analytic"`` (Pinocchio) or ``"numeric"`` (eq. 15) slopes of
+        the prior for ``rbd`` and ``gravity``.
+    :param lwpr: overrides of :data:`LWPR_DEFAULTS` (any :class:`agents.lwpr.LWPRParams`
+        field); not with ``init="load"``, whose model keeps its own.
+    :param model_path: the model file for ``init="load"``.
+    :param babble_data: ``.npz`` of :class:`agents.babbling.BabblingData` for ``init="mb"``;
+        ``None`` collects it first with :func:`agents.babbling.babble`.
+    :param babble_points: points to collect when ``babble_data`` is None (the paper: 50,000).
+    :param babble_seed: seed of that collection.
+    :param babble_env: env id the babbling runs on (its reference sets the region).
+    :param babble_env_kwargs: ``gym.make`` arguments of the babbling env.
+    """
+
+    name = "lwpr-ff"
+
+    def __init__(
+        self,
+        spec: ControlSpec,
+        init: str = "rbd",
+        kp: ArrayLike = KP_DEFAULT,
+        kd: ArrayLike = KD_DEFAULT,
+        update_every: int = 10,
+        cutoff_hz: float = CUTOFF_HZ_DEFAULT,
+        prior_derivatives: str = "analytic",
+        lwpr: dict[str, Any] | None = None,
+        model_path: str | None = None,
+        babble_data: str | None = None,
+        babble_points: int = 50_000,
+        babble_seed: int = 0,
+        babble_env: str = DEFAULT_ENV_ID,
+        babble_env_kwargs: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(spec)
+        if not (isinstance(update_every, int | np.integer) and update_every >= 1):
+            raise ValueError(f"update_every={update_every!r} must be an int >= 1")
+        self.init = _choice("init", init, INITS)
+        self.prior_derivatives = _choice("prior_derivatives", prior_derivatives, PRIOR_DERIVATIVES)
+        if init == "load" and model_path is None:
+            raise ValueError("init='load' needs model_path")
+        if init == "load" and lwpr:
+            raise ValueError("lwpr options do not apply to init='load': the file has its own")
+        self.feedback = Feedback(kp, kd, spec.n_joints, damp_on_velocity=False)
+        self.velocity = VelocityFilter(cutoff_hz, spec.dt, spec.n_joints)
+        self.update_every = int(update_every)
+        self.cutoff_hz = float(cutoff_hz)
+        self.lwpr_options = dict(lwpr or {})
+        self.model_path = model_path
+        self.babble = {
+            "babble_data": babble_data,
+            "babble_points": babble_points,
+            "babble_seed": babble_seed,
+            "babble_env": babble_env,
+            "babble_env_kwargs": babble_env_kwargs,
+        }
+        self.nominal = nominal_model()
+        self.prior_kind = self._read_prior_kind() if init == "load" else init
+        prior, prior_jacobian = _prior(self.prior_kind, self.prior_derivatives, self.nominal)
+        n = spec.n_joints
+        if init == "load":
+            self.lwpr = _LWPR.load(model_path, prior=prior, prior_jacobian=prior_jacobian)
+        else:
+            params = {**LWPR_DEFAULTS, **self.lwpr_options}
+            try:
+                self.lwpr = _LWPR(3 * n, n, prior=prior, prior_jacobian=prior_jacobian, **params)
+            except TypeError as err:  # an unknown LWPR parameter
+                raise ValueError(str(err)) from None
+        if init == "mb":
+            self.train(self._babbling_data())
+        self._k = 0
+        self._qd_f = np.zeros(n)
+
+    # ------------------------------------------------------------------ config and state
+    @property
+    def config(self) -> dict[str, Any]:
+        """All options (JSON-serialisable)."""
+        return {
+            "init": self.init,
+            **self.feedback.config(),
+            "update_every": self.update_every,
+            "cutoff_hz": self.cutoff_hz,
+            "prior_derivatives": self.prior_derivatives,
+            "lwpr": self.lwpr_options,
+            "model_path": self.model_path,
+            **self.babble,
+        }
+
+    @property
+    def num_rfs(self) -> tuple[int, ...]:
+        """Receptive fields per output (joint)."""
+        return self.lwpr.num_rfs
+
+    def train(self, data: BabblingData) -> None:
+        """Update the model with every point of ``data``, in order (the ``mb`` initialisation)."""
+        for x, y in zip(data.X, data.Y, strict=True):
+            self.lwpr.update(x, y)
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the learned model to ``path`` and its prior kind to ``path + ".json"``.
+
+        ``LWPRFFAgent.load(path, spec)`` continues with the same predictions.
+        """
+        self.lwpr.save(path)
+        Path(f"{os.fspath(path)}.json").write_text(
+            json.dumps({"prior": self.prior_kind, "saved_from": self.config}, default=str)
+        )
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str], spec: ControlSpec, **options: Any) -> LWPRFFAgent:
+        """An agent continuing a model saved by :meth:`save` (``init="load"``)."""
+        return cls(spec, init="load", model_path=os.fspath(path), **options)
+
+    def _read_prior_kind(self) -> str:
+        meta = Path(f"{self.model_path}.json")
+        if not meta.exists():
+            raise ValueError(f"{meta} is missing: save models with LWPRFFAgent.save")
+        return _choice("prior", json.loads(meta.read_text())["prior"], INITS[:4])
+
+    def _babbling_data(self) -> BabblingData:
+        b = self.babble
+        if b["babble_data"] is not None:
+            return BabblingData.load(b["babble_data"])
+        return babble(
+            b["babble_env"],
+            b["babble_env_kwargs"],
+            n_points=b["babble_points"],
+            seed=b["babble_seed"],
+            kp=self.feedback.kp,
+            kd=self.feedback.kd,
+            cutoff_hz=self.cutoff_hz,
+        )
+
+    # ------------------------------------------------------------------ control loop
+    def reset(self, obs: Obs) -> None:
+        """Restart the velocity filter and the update phase; the model carries over."""
+        self._k = 0
+        self.velocity.reset(split_obs(obs))
+
+    def act(self, obs: Obs) -> Volts:
+        """Eq. (3) with the learned feedforward (16) at the desired state."""
+        parts = split_obs(obs)
+        self._qd_f = self.velocity(parts)
+        u_ff = self.lwpr.predict(np.concatenate([parts["q_d"], parts["qd_d"], parts["qdd_d"]]))
+        return self.clip(u_ff + self.feedback(parts))
+
+    def observe(self, obs: Obs, action: Volts, reward: float, next_obs: Obs) -> None:
+        """Every ``update_every``-th period: learn ``(q, qd_f, qdd_d) -> applied volts``."""
+        self._k += 1
+        if self._k % self.update_every == 0:
+            parts = split_obs(obs)
+            self.lwpr.update(np.concatenate([parts["q"], self._qd_f, parts["qdd_d"]]), action)

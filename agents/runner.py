@@ -1,0 +1,272 @@
+"""Run any agent on any env for N trajectory cycles and score it per cycle (paper Sec. 5.3).
+
+One continuing episode: learning carries across cycles, as in the paper's 50-cycle runs. The
+scores are the RMS joint error per joint (deg, true ``q`` against ``q_d``) and the RMS task-space
+error per axis (mm, true tool position against the desired one) of each cycle; the lead-in
+(cycle -1) is not scored. The true state comes from ``info``, which the agent never sees.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+from tqdm.auto import tqdm
+
+import crs_gym  # noqa: F401  (registers the envs)
+from agents.base import Agent, ControlSpec, make_agent
+
+DEFAULT_ENV_ID = "crs_gym/A460Figure8-v0"
+_PROGRESS_CHUNK = 500  # steps per progress-bar refresh
+
+
+@dataclass
+class CycleMetrics:
+    """Tracking error of one trajectory cycle.
+
+    :param cycle: cycle index (0 is the first after the lead-in).
+    :param rms_joint_deg: RMS of ``q_d - q`` per joint (deg), true angles.
+    :param rms_joint_deg_avg: mean of ``rms_joint_deg``.
+    :param rms_task_mm: RMS of ``x_d - x`` per axis (mm), true tool position.
+    :param rms_task_mm_avg: mean of ``rms_task_mm``.
+    :param num_rfs: the agent's receptive fields per output at the cycle's end, or None.
+    """
+
+    cycle: int
+    rms_joint_deg: list[float]
+    rms_joint_deg_avg: float
+    rms_task_mm: list[float]
+    rms_task_mm_avg: float
+    num_rfs: list[int] | None
+
+
+@dataclass
+class RunResult:
+    """What :func:`run_agent` measured.
+
+    :param cycles: one entry per scored cycle, in order (the last one is partial if the episode
+        terminated).
+    :param config: env id and kwargs, agent name and config, seed, n_cycles, payload schedule.
+    :param wall_time_s: wall-clock duration of the run (s).
+    :param termination: None, or the env's safety-termination reason.
+    :param trace: per-step arrays (``time, cycle, q, q_d, x, x_d, volts``) if recorded.
+    """
+
+    cycles: list[CycleMetrics]
+    config: dict[str, Any]
+    wall_time_s: float
+    termination: str | None = None
+    trace: dict[str, NDArray[Any]] | None = field(default=None, repr=False)
+
+    def to_dict(self, include_trace: bool = False) -> dict[str, Any]:
+        """Plain data (lists, numbers, strings); the trace only if asked for."""
+        out = {
+            "cycles": [asdict(c) for c in self.cycles],
+            "config": self.config,
+            "wall_time_s": self.wall_time_s,
+            "termination": self.termination,
+        }
+        if include_trace and self.trace is not None:
+            out["trace"] = {k: v.tolist() for k, v in self.trace.items()}
+        return out
+
+    def to_json(self, include_trace: bool = False, indent: int = 2) -> str:
+        """JSON text of :meth:`to_dict` (non-JSON config values, e.g. objects, as strings)."""
+        return json.dumps(self.to_dict(include_trace), indent=indent, default=str)
+
+
+class _CycleScore:
+    """Running sums of squared errors of the current cycle."""
+
+    def __init__(self) -> None:
+        self.joint = np.zeros(3)
+        self.task = np.zeros(3)
+        self.n = 0
+
+    def add(self, e_joint: NDArray[np.float64], e_task: NDArray[np.float64]) -> None:
+        self.joint += e_joint**2
+        self.task += e_task**2
+        self.n += 1
+
+    def metrics(self, cycle: int, agent: Agent) -> CycleMetrics:
+        joint = np.rad2deg(np.sqrt(self.joint / self.n))
+        task = 1e3 * np.sqrt(self.task / self.n)
+        rfs = getattr(agent, "num_rfs", None)
+        return CycleMetrics(
+            cycle=cycle,
+            rms_joint_deg=joint.tolist(),
+            rms_joint_deg_avg=float(joint.mean()),
+            rms_task_mm=task.tolist(),
+            rms_task_mm_avg=float(task.mean()),
+            num_rfs=None if rfs is None else [int(k) for k in rfs],
+        )
+
+
+def make_env(
+    env_id: str = DEFAULT_ENV_ID, n_cycles: int | None = 1, env_kwargs: dict[str, Any] | None = None
+) -> gym.Env:
+    """``gym.make(env_id, n_cycles=n_cycles, **env_kwargs)``, refusing a second ``n_cycles``."""
+    kwargs = dict(env_kwargs or {})
+    if "n_cycles" in kwargs:
+        raise ValueError("give n_cycles as the run's argument, not in env_kwargs")
+    return gym.make(env_id, n_cycles=n_cycles, **kwargs)
+
+
+def control_spec(
+    env_id: str = DEFAULT_ENV_ID, env_kwargs: dict[str, Any] | None = None
+) -> ControlSpec:
+    """The :class:`ControlSpec` of an env (made and closed again)."""
+    env = make_env(env_id, 1, env_kwargs)
+    try:
+        return ControlSpec.from_env(env)
+    finally:
+        env.close()
+
+
+def build_agent(
+    name: str,
+    env_id: str = DEFAULT_ENV_ID,
+    env_kwargs: dict[str, Any] | None = None,
+    **options: Any,
+) -> Agent:
+    """``make_agent(name, spec, **options)`` with the spec of the env the agent will run on."""
+    return make_agent(name, control_spec(env_id, env_kwargs), **options)
+
+
+def _check_schedule(schedule: dict[int, float] | None, n_cycles: int) -> dict[int, float]:
+    out: dict[int, float] = {}
+    for cycle, kg in (schedule or {}).items():
+        if not (isinstance(cycle, int | np.integer) and -1 <= cycle < n_cycles):
+            raise ValueError(
+                f"payload_schedule key {cycle!r} must be a cycle index in [-1, {n_cycles - 1}]"
+            )
+        if not (np.isfinite(kg) and kg >= 0):
+            raise ValueError(f"payload_schedule[{cycle}]={kg!r} must be a finite mass >= 0 (kg)")
+        out[int(cycle)] = float(kg)
+    return out
+
+
+def run_agent(
+    agent: Agent,
+    env_id: str = DEFAULT_ENV_ID,
+    n_cycles: int = 1,
+    seed: int = 0,
+    env_kwargs: dict[str, Any] | None = None,
+    progress: bool = True,
+    record: bool = False,
+    payload_schedule: dict[int, float] | None = None,
+) -> RunResult:
+    """Drive ``agent`` through one episode of ``n_cycles`` trajectory cycles and score each.
+
+    :param agent: any :class:`~agents.base.Agent`, made for this env's control period.
+    :param env_id: registered env id (:data:`crs_gym.ENV_IDS`).
+    :param n_cycles: trajectory cycles after the lead-in; learning carries across them.
+    :param seed: the env's reset seed (encoder noise).
+    :param env_kwargs: further ``gym.make`` keyword arguments (not ``n_cycles``).
+    :param progress: show a tqdm progress bar over the steps.
+    :param record: keep per-step traces in :attr:`RunResult.trace`.
+    :param payload_schedule: ``{cycle: kg}``: set the tool payload when that cycle starts
+        (``-1``: from the start of the lead-in).
+    :raises ValueError: for a bad ``n_cycles`` or schedule, or an agent made for another period.
+    """
+    if not (isinstance(n_cycles, int | np.integer) and n_cycles >= 1):
+        raise ValueError(f"n_cycles={n_cycles!r} must be an int >= 1")
+    schedule = _check_schedule(payload_schedule, int(n_cycles))
+    env = make_env(env_id, int(n_cycles), env_kwargs)
+    base = env.unwrapped
+    if not np.isclose(agent.spec.dt, base.dt):
+        raise ValueError(f"the agent was made for dt={agent.spec.dt}, the env steps {base.dt} s")
+    config = {
+        "env_id": env_id,
+        "env_kwargs": dict(env_kwargs or {}),
+        "agent": {"name": agent.name, "config": agent.config},
+        "seed": seed,
+        "n_cycles": int(n_cycles),
+        "payload_schedule": schedule,
+    }
+    ref = base.reference
+    n_steps = ref.n_lead + int(n_cycles) * ref.n_cycle
+    trace = _empty_trace(n_steps) if record else None
+    cycles: list[CycleMetrics] = []
+    score = _CycleScore()
+    termination = None
+    start = time.perf_counter()
+    bar = tqdm(total=n_steps, disable=not progress, desc=f"{agent.name} on {env_id}", unit="step")
+    try:
+        obs, info = env.reset(seed=seed)
+        cycle = info["cycle"]
+        if cycle in schedule:
+            base.set_payload(schedule[cycle])
+        agent.reset(obs)
+        for i in range(n_steps):
+            action = agent.act(obs)
+            next_obs, reward, terminated, truncated, info = env.step(action)
+            agent.observe(obs, action, float(reward), next_obs)
+            obs = next_obs
+            q_d = ref.sample(info["step"])[:3]
+            if info["cycle"] != cycle:
+                if 0 <= cycle < n_cycles:
+                    cycles.append(score.metrics(cycle, agent))
+                    bar.set_postfix(joint_deg=f"{cycles[-1].rms_joint_deg_avg:.3f}")
+                cycle, score = info["cycle"], _CycleScore()
+                if cycle in schedule:
+                    base.set_payload(schedule[cycle])
+            if 0 <= cycle < n_cycles:
+                score.add(q_d - info["q"], info["x_d"] - info["x"])
+            if trace is not None:
+                _record(trace, i, info, q_d)
+            if (i + 1) % _PROGRESS_CHUNK == 0:
+                bar.update(_PROGRESS_CHUNK)
+            if terminated or truncated:
+                termination = info.get("termination")
+                break
+        if 0 <= cycle < n_cycles and score.n:
+            cycles.append(score.metrics(cycle, agent))
+    finally:
+        bar.close()
+        env.close()
+    if trace is not None:
+        trace = {k: v[: i + 1] for k, v in trace.items()}
+    return RunResult(cycles, config, time.perf_counter() - start, termination, trace)
+
+
+def _empty_trace(n_steps: int) -> dict[str, NDArray[Any]]:
+    trace: dict[str, NDArray[Any]] = {"time": np.zeros(n_steps), "cycle": np.zeros(n_steps, int)}
+    trace.update({k: np.zeros((n_steps, 3)) for k in ("q", "q_d", "x", "x_d", "volts")})
+    return trace
+
+
+def _record(
+    trace: dict[str, NDArray[Any]], i: int, info: dict[str, Any], q_d: NDArray[np.float64]
+) -> None:
+    trace["time"][i] = info["time"]
+    trace["cycle"][i] = info["cycle"]
+    trace["q"][i] = info["q"]
+    trace["q_d"][i] = q_d
+    trace["x"][i] = info["x"]
+    trace["x_d"][i] = info["x_d"]
+    trace["volts"][i] = info["volts"]
+
+
+def parse_options(pairs: list[str] | None) -> dict[str, Any]:
+    """``["kp=150", "lwpr={'init_D': 2.0}", "init=rbd"]`` -> options, values read as Python
+    literals (numbers, lists, dicts, bools, None) and kept as strings otherwise.
+
+    :raises ValueError: for an item without ``=``.
+    """
+    options: dict[str, Any] = {}
+    for pair in pairs or []:
+        key, sep, text = pair.partition("=")
+        if not sep or not key:
+            raise ValueError(f"option {pair!r} must be key=value")
+        try:
+            options[key] = ast.literal_eval(text)
+        except (ValueError, SyntaxError):
+            options[key] = text
+    return options
