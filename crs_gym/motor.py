@@ -166,6 +166,19 @@ class MotorDrive:
         n = self.params.n_joints
         self.current = np.zeros(n) if current is None else np.array(current, dtype=np.float64)
 
+    def amplify(
+        self, command: NDArray[np.float64], scale: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """The amplifier's output for ``command * scale`` volts: clipped to the supply.
+
+        :return: applied volts and which joints were clipped.
+        :raises ValueError: for a NaN or infinite command (nothing is changed).
+        """
+        volts, clipped, finite = _amplify(command, scale, self.params.V_max)
+        if not finite:
+            raise ValueError(f"action {command.tolist()} must be finite voltages (V)")
+        return volts, clipped
+
     def step(
         self, volts: NDArray[np.float64], qd: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
@@ -175,6 +188,23 @@ class MotorDrive:
             which joints hit the current limit.
         """
         return _drive_step(volts, qd, self.current, self._coeffs)
+
+
+@numba.njit(cache=True)
+def _amplify(command, scale, v_max):  # pragma: no cover - compiled
+    """Supply clipping of :meth:`MotorDrive.amplify`; ``finite`` is False for a NaN/inf input."""
+    n = command.shape[0]
+    volts = np.empty(n)
+    clipped = np.zeros(n, dtype=np.bool_)
+    for j in range(n):
+        v = command[j] * scale[j]
+        if not np.isfinite(v):
+            return volts, clipped, False
+        if abs(v) > v_max[j]:
+            clipped[j] = True
+            v = v_max[j] if v > 0 else -v_max[j]
+        volts[j] = v
+    return volts, clipped, True
 
 
 @numba.njit(cache=True)

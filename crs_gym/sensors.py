@@ -37,13 +37,14 @@ class Encoders:
         self.q_prev: NDArray[np.float64] | None = None
 
     def _noise(self, rng: np.random.Generator) -> NDArray[np.float64]:
+        """Standard normal draws (scaled by ``noise_counts`` inside the kernel)."""
         if self.noise_counts > 0:
-            return self.noise_counts * rng.standard_normal(self._no_noise.shape[0])
+            return rng.standard_normal(self._no_noise.shape[0])
         return self._no_noise
 
     def reset(self, q: NDArray[np.float64], rng: np.random.Generator) -> NDArray[np.float64]:
         """Read the angles at rest; the first velocity reading is zero."""
-        self.q_prev, _ = _read(q, q, self._noise(rng), self.resolution, self.dt)
+        self.q_prev, _ = _read(q, q, self._noise(rng), self.noise_counts, self.resolution, self.dt)
         return self.q_prev.copy()
 
     def read(
@@ -52,17 +53,19 @@ class Encoders:
         """Measured angles and their backward-difference velocity."""
         if self.q_prev is None:
             raise RuntimeError("Encoders.read() before reset()")
-        q_meas, qd_meas = _read(q, self.q_prev, self._noise(rng), self.resolution, self.dt)
+        q_meas, qd_meas = _read(
+            q, self.q_prev, self._noise(rng), self.noise_counts, self.resolution, self.dt
+        )
         self.q_prev = q_meas
         return q_meas, qd_meas
 
 
 @numba.njit(cache=True)
-def _read(q, q_prev, noise_counts, resolution, dt):  # pragma: no cover - compiled
-    """Quantised angles (with noise in counts added first) and their backward difference."""
+def _read(q, q_prev, normal, noise_counts, resolution, dt):  # pragma: no cover - compiled
+    """Quantised angles (``noise_counts * normal`` counts added first) and their difference."""
     q_meas = np.empty_like(q)
     qd_meas = np.empty_like(q)
     for j in range(q.shape[0]):
-        q_meas[j] = np.round(q[j] / resolution + noise_counts[j]) * resolution
+        q_meas[j] = np.round(q[j] / resolution + noise_counts * normal[j]) * resolution
         qd_meas[j] = (q_meas[j] - q_prev[j]) / dt
     return q_meas, qd_meas

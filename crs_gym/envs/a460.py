@@ -265,10 +265,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self, action: NDArray[np.float32]
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """Hold the voltages ``action`` for ``frame_skip`` steps of 1 ms."""
-        volts = self._check_action(action) * self._action_scale
-        v_max = self.motor.V_max
-        clipped = np.abs(volts) > v_max
-        volts = np.minimum(np.maximum(volts, -v_max), v_max)
+        volts, clipped = self.drive.amplify(self._check_action(action), self._action_scale)
         reward = 0.0
         violation = 0
         steps_done = 0
@@ -319,9 +316,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             raise ValueError(
                 f"action must have shape (3,) (volts per joint), got shape {volts.shape}"
             )
-        if not np.isfinite(volts).all():
-            raise ValueError(f"action {volts.tolist()} must be finite voltages (V)")
-        return volts
+        return volts  # finiteness is checked by the amplifier, in the same pass as clipping
 
     def _get_obs(self, ref: NDArray[np.float64]) -> NDArray[np.float32]:
         return _observe(self._q_meas, self._qd_meas, ref, self._obs_low, self._obs_high)

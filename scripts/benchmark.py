@@ -1,0 +1,40 @@
+"""Speed benchmarks: ``python scripts/benchmark.py [env] [--steps N] [--out FILE]``.
+
+Prints a table and writes JSON. The env is timed against the bare PyBullet loop on the same
+URDF in the same process (see :mod:`crs_gym.benchmark`); report the ratio, not raw seconds,
+on a shared machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import crs_gym
+from crs_gym.benchmark import benchmark_env
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env", default=crs_gym.ENV_IDS[0], choices=crs_gym.ENV_IDS)
+    parser.add_argument("--steps", type=int, default=5000, help="steps per round (default 5000)")
+    parser.add_argument("--rounds", type=int, default=5, help="rounds, best kept (default 5)")
+    parser.add_argument("--out", type=Path, default=Path("results/bench_env.json"))
+    args = parser.parse_args(argv)
+    if args.steps < 1 or args.rounds < 1:
+        parser.error("--steps and --rounds must be >= 1")
+    result = benchmark_env(args.env, steps=args.steps, rounds=args.rounds)
+    print(f"{'loop':<42}{'steps/s':>12}{'us/step':>10}")
+    for label, key in (("raw PyBullet (get + set torques + step)", "raw_steps_per_s"),
+                       (f"gym.make({args.env!r}).step", "env_steps_per_s")):  # fmt: skip
+        print(f"{label:<42}{result[key]:>12,.0f}{1e6 / result[key]:>10.1f}")
+    print(f"env / raw rate: {result['ratio']:.2f}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps({"env_id": args.env, **result}, indent=2) + "\n")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
