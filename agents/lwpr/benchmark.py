@@ -126,3 +126,20 @@ def run_reference(name: str, seed: int, **overrides: Any) -> tuple[LWPR, float, 
         yp[t] = model.update(X[i], Y[i])
     err = float(nmse(data["Yt"], model.predict_many(data["Xt"]))[0])
     return model, err, yp
+
+
+def trajectory_9(n: int, seed: int = 0, dt: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
+    """Inputs along a smooth trajectory, as an arm's ``(q, qd, qdd)`` in online learning: each
+    of the first three coordinates is a sum of three random sinusoids, the next three and last
+    three its first and second time derivatives; targets from :func:`smooth_map_9_3`."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * dt
+    amp = rng.uniform(0.2, 0.5, (3, 3))
+    om = rng.uniform(0.3, 1.5, (3, 3))
+    phase = rng.uniform(0.0, 2.0 * np.pi, (3, 3))
+    arg = om[None] * t[:, None, None] + phase[None]
+    q = (amp * np.sin(arg)).sum(axis=2)
+    qd = (amp * om * np.cos(arg)).sum(axis=2)
+    qdd = (-amp * om**2 * np.sin(arg)).sum(axis=2)
+    X = np.hstack([q, qd, qdd])
+    return X, smooth_map_9_3(X)

@@ -79,6 +79,15 @@ def all_finite(v):
 
 
 @njit(cache=True, error_model="numpy")
+def _normalised(x, norm_in, ws):
+    """``x / norm_in`` in the workspace."""
+    xn = ws[WS_XN]
+    for i in range(x.shape[0]):
+        xn[i] = x[i] / norm_in[i]
+    return xn
+
+
+@njit(cache=True, error_model="numpy")
 def _update_output(Fd, nk, off, n, xn, yn, prm, ws):
     """Update all RFs of one output; returns (prediction, w_max, ind_max, w_sec, ind_sec)."""
     diag = prm[PRM_DIAG_ONLY] != 0.0
@@ -158,9 +167,7 @@ def update(F, counts, stats, off, x, y, norm_in, norm_out, prm, metric, ws, yp_o
         d = x[i] - mx
         stats[1 + n + i] = (stats[1 + n + i] * nd + d * d) * inv
     stats[0] = nd + 1.0
-    xn = ws[WS_XN]
-    for i in range(n):
-        xn[i] = x[i] / norm_in[i]
+    xn = _normalised(x, norm_in, ws)
     w_gen = prm[PRM_W_GEN]
     max_rfs = prm[PRM_MAX_RFS]
     most = 0
@@ -251,9 +258,7 @@ def predict(F, counts, off, x, norm_in, norm_out, prm, cutoff, with_conf, ws, y_
     n = x.shape[0]
     if not all_finite(x):
         return ERR_X
-    xn = ws[WS_XN]
-    for i in range(n):
-        xn[i] = x[i] / norm_in[i]
+    xn = _normalised(x, norm_in, ws)
     diag = prm[PRM_DIAG_ONLY] != 0.0
     kernel = int(prm[PRM_KERNEL])
     for d in range(y_out.shape[0]):
@@ -275,9 +280,7 @@ def predict_many(F, counts, off, X, norm_in, norm_out, prm, cutoff, with_conf, w
 def max_weights(F, counts, off, x, norm_in, prm, ws, out):
     """Largest activation (10) of each output's RFs at ``x``."""
     n = x.shape[0]
-    xn = ws[WS_XN]
-    for i in range(n):
-        xn[i] = x[i] / norm_in[i]
+    xn = _normalised(x, norm_in, ws)
     diag = prm[PRM_DIAG_ONLY] != 0.0
     kernel = int(prm[PRM_KERNEL])
     for d in range(out.shape[0]):

@@ -178,24 +178,11 @@ def test_pruning_removes_the_smaller_receptive_field(tmp_path: Path) -> None:
         assert loaded.rf_field(0, "D")[0, 0, 0] == kept_d
 
 
-def test_long_run_stays_finite_and_bounded() -> None:
-    rng = np.random.default_rng(5)
+def long_run(n_blocks: int, seed: int) -> None:
+    """Blocks of 100,000 noisy updates: the RF count stays bounded, nothing turns non-finite."""
+    rng = np.random.default_rng(seed)
     model = LWPR(2, 1, init_D=10.0, w_gen=0.2, meta=True, diag_only=False)
-    X = rng.uniform(-1, 1, (100_000, 2))
-    Y = np.sin(2 * X[:, :1]) + 0.1 * rng.standard_normal((100_000, 1))
-    for x, y in zip(X, Y, strict=True):
-        model.update(x, y)
-    assert model.num_rfs[0] < 200
-    for name in ("D", "beta", "SSs2", "sum_e_cv2"):
-        assert np.all(np.isfinite(model.rf_field(0, name)))
-    assert np.all(np.isfinite(model.predict_many(X[:100], return_conf=True)[1]))
-
-
-@pytest.mark.slow
-def test_million_updates_stay_finite_and_bounded() -> None:
-    rng = np.random.default_rng(6)
-    model = LWPR(2, 1, init_D=10.0, w_gen=0.2, meta=True, diag_only=False)
-    for _ in range(10):
+    for _ in range(n_blocks):
         X = rng.uniform(-1, 1, (100_000, 2))
         Y = np.sin(2 * X[:, :1]) + 0.1 * rng.standard_normal((100_000, 1))
         for x, y in zip(X, Y, strict=True):
@@ -203,3 +190,13 @@ def test_million_updates_stay_finite_and_bounded() -> None:
     assert model.num_rfs[0] < 200
     for name in ("D", "beta", "SSs2", "sum_e_cv2"):
         assert np.all(np.isfinite(model.rf_field(0, name)))
+    assert np.all(np.isfinite(model.predict_many(X[:100], return_conf=True)[1]))
+
+
+def test_long_run_stays_finite_and_bounded() -> None:
+    long_run(1, seed=5)
+
+
+@pytest.mark.slow
+def test_million_updates_stay_finite_and_bounded() -> None:
+    long_run(10, seed=6)
