@@ -36,7 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 from agents.babbling import BabblingData, babble
 from agents.base import Agent, ControlSpec, Obs, Volts, register_agent, split_obs
 from agents.filters import CUTOFF_HZ_DEFAULT, VelocityFilter
-from agents.lwpr import LWPR, kernels, rf
+from agents.lwpr import LWPR, LWPRParams
 from agents.model import RigidBodyModel
 from agents.nominal import nominal_model
 from agents.pd import KD_DEFAULT, KP_DEFAULT, Feedback
@@ -72,43 +72,6 @@ LWPR_DEFAULTS: dict[str, Any] = {
     "final_lambda": 0.99999,
     "tau_lambda": 0.9999,
 }
-
-
-_BUGGY_INIT_PRIOR_RF = kernels.init_prior_rf
-
-
-def _init_prior_rf_in_row(
-    Fd: Array, k: int, off: Any, n: int, xn: Array, beta0: float, *args: Any
-) -> None:
-    """``kernels.init_prior_rf`` writing the new RF into row ``k`` (workaround, see below).
-
-    The library's kernel (as of commit f123557) reuses the name ``k`` for its loop over input
-    axes, so it writes axis ``a``'s prior statistics into RF row ``a`` of the output (corrupting
-    RFs ``0..n-1``), marks row ``n-1`` trustworthy and leaves the new RF untrusted, predicting
-    nothing. Run it on ``n`` copies of the fresh RF row and merge what each axis row gained;
-    with a fixed kernel the merge is the kernel's own row, so this stays correct.
-    """
-    fresh = np.zeros((1, Fd.shape[1]))
-    metric, prm = args[-2], args[-1]
-    rf.init_rf(fresh, 0, off, n, xn, beta0, n, metric, prm)
-    scratch = np.repeat(fresh, n, axis=0)
-    _BUGGY_INIT_PRIOR_RF(scratch, 0, off, n, xn, beta0, *args)
-    row = fresh[0].copy()
-    for a in range(n):
-        changed = scratch[a] != fresh[0]
-        row[changed] = scratch[a, changed]
-    Fd[k] = row
-
-
-class _LWPR(LWPR):
-    """:class:`LWPR` whose Algorithm-1 RFs go where they belong (:func:`_init_prior_rf_in_row`)."""
-
-    def _apply_prior(self, x: Array) -> None:
-        kernels.init_prior_rf = _init_prior_rf_in_row
-        try:
-            super()._apply_prior(x)
-        finally:
-            kernels.init_prior_rf = _BUGGY_INIT_PRIOR_RF
 
 
 def _prior(kind: str, derivatives: str, model: RigidBodyModel) -> tuple[Any, Any]:
@@ -218,13 +181,15 @@ class LWPRFFAgent(Agent):
         prior, prior_jacobian = _prior(self.prior_kind, self.prior_derivatives, self.nominal)
         n = spec.n_joints
         if init == "load":
-            self.lwpr = _LWPR.load(model_path, prior=prior, prior_jacobian=prior_jacobian)
+            self.lwpr = LWPR.load(model_path, prior=prior, prior_jacobian=prior_jacobian)
         else:
+            unknown = sorted(set(self.lwpr_options) - set(LWPRParams.names()))
+            if unknown:
+                raise ValueError(
+                    f"unknown lwpr option(s) {unknown}; valid: {sorted(LWPRParams.names())}"
+                )
             params = {**LWPR_DEFAULTS, **self.lwpr_options}
-            try:
-                self.lwpr = _LWPR(3 * n, n, prior=prior, prior_jacobian=prior_jacobian, **params)
-            except TypeError as err:  # an unknown LWPR parameter
-                raise ValueError(str(err)) from None
+            self.lwpr = LWPR(3 * n, n, prior=prior, prior_jacobian=prior_jacobian, **params)
         if init == "mb":
             self.train(self._babbling_data())
         self._k = 0

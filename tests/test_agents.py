@@ -1,0 +1,161 @@
+"""Controllers through the public API: every agent on every env, the FF/CT/PD orderings, the
+Butterworth filter, bad options."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from agents import agent_names, make_agent
+from agents.base import ControlSpec
+from agents.ff import FFAgent
+from agents.filters import Butterworth
+from agents.model import RigidBodyModel
+from agents.runner import build_agent, control_spec, run_agent
+from crs_gym import ENV_IDS
+from crs_gym.assets import TRUE_URDF
+from crs_gym.motor import A460_MOTOR
+from tests.helpers import FIG8
+
+FAST = {"Tc": 2.0}  # short cycles for the smoke runs
+#: (agent, options) of every controller this package provides, LWPR-FF with each init.
+AGENTS = [
+    ("pd", {}),
+    ("ff", {}),
+    ("ct", {}),
+    ("lwpr-ff", {"init": "rbd"}),
+    ("lwpr-ff", {"init": "gravity", "prior_derivatives": "numeric"}),
+    ("lwpr-ff", {"init": "none", "update_every": 1}),
+]
+
+
+@pytest.fixture(scope="module")
+def spec() -> ControlSpec:
+    return control_spec(FIG8)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize(("name", "options"), AGENTS, ids=lambda v: str(v))
+def test_every_agent_completes_two_cycles(env_id: str, name: str, options: dict) -> None:
+    agent = build_agent(name, env_id, FAST, **options)
+    result = run_agent(agent, env_id, n_cycles=2, env_kwargs=FAST, progress=False)
+    assert result.termination is None
+    assert [c.cycle for c in result.cycles] == [0, 1]
+    assert all(np.isfinite(c.rms_joint_deg_avg) and c.rms_joint_deg_avg < 5 for c in result.cycles)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_motor_babbling_agent_completes_two_cycles(env_id: str) -> None:
+    agent = build_agent(
+        "lwpr-ff",
+        env_id,
+        FAST,
+        init="mb",
+        babble_points=300,
+        babble_env=env_id,
+        babble_env_kwargs=FAST,
+    )
+    assert min(agent.num_rfs) >= 1
+    result = run_agent(agent, env_id, n_cycles=2, env_kwargs=FAST, progress=False)
+    assert result.termination is None and len(result.cycles) == 2
+
+
+class _TrueModelFF(FFAgent):
+    """FF given the plant's own model: the test-only way to remove the model mismatch."""
+
+    def __init__(self, spec: ControlSpec) -> None:
+        super().__init__(spec)
+        self.model = RigidBodyModel(TRUE_URDF, A460_MOTOR)
+
+
+def test_ff_with_the_true_model_tracks_below_one_mm() -> None:
+    env_kwargs = {"sensor_noise": 0.0}
+    agent = _TrueModelFF(control_spec(FIG8, env_kwargs))
+    (cycle,) = run_agent(agent, FIG8, env_kwargs=env_kwargs, progress=False).cycles
+    assert cycle.rms_task_mm_avg < 1.0
+    assert max(cycle.rms_task_mm) < 1.0
+
+
+@pytest.fixture(scope="module")
+def fixed_results() -> dict:
+    """One figure-8 cycle (Tc = 8 s) of each fixed controller on the default plant."""
+    return {
+        name: run_agent(build_agent(name), FIG8, progress=False).cycles[0]
+        for name in ("pd", "ff", "ct")
+    }
+
+
+def test_pd_is_worst_with_a_gravity_error_in_z(fixed_results: dict) -> None:
+    pd, ff, ct = (fixed_results[k] for k in ("pd", "ff", "ct"))
+    for other in (ff, ct):
+        assert pd.rms_joint_deg_avg > 2 * other.rms_joint_deg_avg
+        assert pd.rms_task_mm_avg > 2 * other.rms_task_mm_avg
+    # no gravity compensation: the shoulder sags, z is PD's largest error (paper Fig. 3)
+    assert np.argmax(pd.rms_task_mm) == 2
+    assert pd.rms_task_mm[2] > 2 * ff.rms_task_mm[2]
+
+
+def test_ff_beats_ct_as_in_table_1(fixed_results: dict) -> None:
+    # the causal Butterworth filter's delay costs CT (paper Sec. 5.3)
+    assert fixed_results["ff"].rms_joint_deg_avg < fixed_results["ct"].rms_joint_deg_avg
+
+
+@pytest.mark.parametrize(("name", "options"), AGENTS, ids=lambda v: str(v))
+def test_config_round_trips(spec: ControlSpec, name: str, options: dict) -> None:
+    agent = make_agent(name, spec, **options)
+    assert make_agent(name, spec, **agent.config).config == agent.config
+
+
+def test_agents_are_registered() -> None:
+    assert {"pd", "ff", "ct", "lwpr-ff"} <= set(agent_names())
+
+
+def test_unknown_agent_and_option_list_the_valid_ones(spec: ControlSpec) -> None:
+    with pytest.raises(ValueError, match=r"unknown agent 'cd'.*'ct'.*'lwpr-ff'"):
+        make_agent("cd", spec)
+    with pytest.raises(ValueError, match=r"unknown option\(s\) \['cutof'\].*'cutoff_hz'"):
+        make_agent("ct", spec, cutof=10.0)
+
+
+@pytest.mark.parametrize("name", ["ct", "lwpr-ff"])
+def test_bad_gains_name_the_value(spec: ControlSpec, name: str) -> None:
+    with pytest.raises(ValueError, match=r"kp=-5.0"):
+        make_agent(name, spec, kp=-5.0)
+    with pytest.raises(ValueError, match=r"kd=\[1.0, nan, 1.0\]"):
+        make_agent(name, spec, kd=[1.0, float("nan"), 1.0])
+
+
+@pytest.mark.parametrize("cutoff", [0.0, -3.0, 500.0, float("nan")])
+def test_bad_cutoff_names_the_value(spec: ControlSpec, cutoff: float) -> None:
+    with pytest.raises(ValueError, match=f"cutoff_hz={cutoff!r}"):
+        make_agent("ct", spec, cutoff_hz=cutoff)
+
+
+def test_ct_needs_reset_before_act(spec: ControlSpec) -> None:
+    with pytest.raises(RuntimeError, match="reset"):
+        make_agent("ct", spec).act(np.zeros(15, dtype=np.float32))
+
+
+@pytest.mark.parametrize(("cutoff", "order"), [(30.0, 2), (5.0, 2), (80.0, 4)])
+def test_butterworth_matches_scipy_lfilter(cutoff: float, order: int) -> None:
+    x = np.random.default_rng(1).normal(size=(3000, 3)).cumsum(axis=0)
+    filt = Butterworth(cutoff, 1e-3, 3, order=order)
+    y = np.array([filt(row) for row in x])
+    b, a = signal.butter(order, cutoff, fs=1000.0)
+    np.testing.assert_allclose(y, signal.lfilter(b, a, x, axis=0), rtol=1e-9, atol=1e-9)
+
+
+def test_butterworth_reset_to_steady_state_and_state_carries() -> None:
+    filt = Butterworth(30.0, 1e-3, 2)
+    filt.reset([0.5, -2.0])
+    np.testing.assert_allclose([filt([0.5, -2.0]) for _ in range(5)], [[0.5, -2.0]] * 5)
+    filt.reset()
+    first = filt([1.0, 1.0])
+    second = filt([1.0, 1.0])  # the state from the first sample carries over
+    assert 0 < first[0] < second[0] < 1
+
+
+def test_butterworth_rejects_odd_order() -> None:
+    with pytest.raises(ValueError, match="order=3"):
+        Butterworth(30.0, 1e-3, 3, order=3)

@@ -1,0 +1,163 @@
+"""LWPR-FF (eq. 16 with Algorithm 1 or motor babbling) through the public API: learning over
+cycles, save/load continuity, babbling data, options."""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents import make_agent
+from agents.babbling import BabblingData, babble
+from agents.base import ControlSpec
+from agents.lwpr_ff import LWPRFFAgent
+from agents.nominal import nominal_model
+from agents.runner import build_agent, control_spec, run_agent
+from tests.helpers import FIG8
+
+FAST = {"Tc": 2.0}
+
+
+@pytest.fixture(scope="module")
+def spec() -> ControlSpec:
+    return control_spec(FIG8)
+
+
+def _grid(n: int = 50) -> np.ndarray:
+    """Query points (q, qd, qdd) around the figure-8's joint region."""
+    rng = np.random.default_rng(3)
+    centre = np.array([0.0, 0.9, 1.2, 0, 0, 0, 0, 0, 0])
+    return centre + rng.uniform(-0.3, 0.3, (n, 9))
+
+
+def _ff_error(env_kwargs: dict | None = None) -> float:
+    return run_agent(build_agent("ff"), FIG8, env_kwargs=env_kwargs, progress=False).cycles[0]
+
+
+def test_rbd_prior_reproduces_the_nominal_model_where_it_creates_an_rf(spec: ControlSpec) -> None:
+    model = nominal_model()
+    for derivatives in ("analytic", "numeric"):
+        agent = make_agent("lwpr-ff", spec, init="rbd", prior_derivatives=derivatives)
+        x = _grid(1)[0]
+        obs = np.zeros(15, dtype=np.float32)
+        obs[6:15] = x
+        agent.reset(obs)
+        u = agent.act(obs)  # q = qd = 0 measured: feedback is kp q_d - kd qd_d
+        u_fb = agent.feedback.kp * obs[6:9] + agent.feedback.kd * obs[9:12]
+        x32 = obs[6:15].astype(np.float64)
+        expected = model.volts(x32[:3], x32[3:6], x32[6:]) + u_fb
+        np.testing.assert_allclose(u, np.clip(expected, -32, 32), rtol=1e-5, atol=1e-4)
+        assert agent.num_rfs == (1, 1, 1)
+
+
+def test_gravity_prior_predicts_gravity_volts(spec: ControlSpec) -> None:
+    model = nominal_model()
+    for x in _grid(3):
+        agent = make_agent("lwpr-ff", spec, init="gravity")
+        y = agent.lwpr.predict(x)  # Algorithm 1: the first query creates the RF centred at x
+        np.testing.assert_allclose(y, model.gravity_volts(x[:3]), atol=1e-9)
+        x_near = x + 0.01  # within the RF, the linearised gravity term
+        np.testing.assert_allclose(
+            agent.lwpr.predict(x_near, create=False), model.gravity_volts(x_near[:3]), atol=0.02
+        )
+
+
+def test_rbd_error_falls_over_cycles_and_beats_ff() -> None:
+    result = run_agent(build_agent("lwpr-ff", init="rbd"), FIG8, n_cycles=4, progress=False)
+    errors = [c.rms_joint_deg_avg for c in result.cycles]
+    assert errors[-1] < 0.6 * errors[0]
+    assert all(b < a for a, b in itertools.pairwise(errors))
+    assert errors[-1] < _ff_error().rms_joint_deg_avg
+    assert result.cycles[-1].num_rfs is not None and max(result.cycles[-1].num_rfs) < 100
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("init", ["rbd", "gravity", "mb"])
+def test_twenty_cycles_learn_below_ff_with_bounded_rfs(init: str) -> None:
+    agent = build_agent("lwpr-ff", init=init, babble_points=50_000)
+    result = run_agent(agent, FIG8, n_cycles=20, progress=False)
+    first, last = result.cycles[0], result.cycles[-1]
+    assert last.rms_joint_deg_avg < 0.5 * first.rms_joint_deg_avg
+    assert last.rms_task_mm_avg < _ff_error().rms_task_mm_avg
+    assert max(last.num_rfs) < 100
+
+
+def test_save_after_five_cycles_and_continue_bit_for_bit(spec: ControlSpec, tmp_path: Path) -> None:
+    uninterrupted = build_agent("lwpr-ff", FIG8, FAST, init="rbd")
+    run_agent(uninterrupted, FIG8, n_cycles=5, env_kwargs=FAST, progress=False)
+    path = tmp_path / "model.npz"
+    uninterrupted.save(path)
+    reloaded = LWPRFFAgent.load(path, spec)
+    X = _grid()
+    np.testing.assert_array_equal(
+        reloaded.lwpr.predict_many(X, create=False),
+        uninterrupted.lwpr.predict_many(X, create=False),
+    )
+    runs = [
+        run_agent(a, FIG8, n_cycles=1, seed=7, env_kwargs=FAST, progress=False, record=True)
+        for a in (uninterrupted, reloaded)
+    ]
+    np.testing.assert_array_equal(runs[0].trace["volts"], runs[1].trace["volts"])
+    assert reloaded.num_rfs == uninterrupted.num_rfs
+    np.testing.assert_array_equal(
+        reloaded.lwpr.predict_many(X, create=False),
+        uninterrupted.lwpr.predict_many(X, create=False),
+    )
+    # make_agent(init="load") is the same route, and keeps the rbd prior
+    again = make_agent("lwpr-ff", spec, init="load", model_path=str(path))
+    assert again.prior_kind == "rbd"
+
+
+def test_update_every_sets_the_training_rate(spec: ControlSpec) -> None:
+    steps = {}
+    for k in (1, 10):
+        agent = build_agent("lwpr-ff", FIG8, FAST, init="none", update_every=k)
+        run_agent(agent, FIG8, env_kwargs=FAST, progress=False)
+        steps[k] = agent.lwpr.n_data
+    total = 1000 + 2000  # lead-in and one cycle of 1 ms steps
+    assert steps == {1: total, 10: total // 10}
+
+
+def test_babbling_is_seeded_saved_and_reloaded(tmp_path: Path) -> None:
+    data = babble(FIG8, FAST, n_points=200, seed=4, progress=False)
+    assert data.X.shape == (200, 9) and data.Y.shape == (200, 3)
+    assert np.all(np.abs(data.Y) <= 32)
+    again = babble(FIG8, FAST, n_points=200, seed=4, progress=False)
+    np.testing.assert_array_equal(data.X, again.X)
+    other = babble(FIG8, FAST, n_points=200, seed=5, progress=False)
+    assert not np.array_equal(data.X, other.X)
+    path = tmp_path / "babble.npz"
+    data.save(path)
+    loaded = BabblingData.load(path)
+    np.testing.assert_array_equal(loaded.X, data.X)
+    np.testing.assert_array_equal(loaded.Y, data.Y)
+    assert loaded.config["seed"] == 4
+
+
+def test_mb_init_trains_on_the_babbling_data(spec: ControlSpec, tmp_path: Path) -> None:
+    data = babble(FIG8, None, n_points=2000, seed=0, progress=False)
+    path = tmp_path / "babble.npz"
+    data.save(path)
+    agent = make_agent("lwpr-ff", spec, init="mb", babble_data=str(path))
+    assert agent.lwpr.n_data == 2000
+    fit = agent.lwpr.predict_many(data.X, create=False)
+    residual = np.sqrt(np.mean((fit - data.Y) ** 2, axis=0))
+    assert np.all(residual < 0.5 * data.Y.std(axis=0))
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"init": "rdb"}, r"init='rdb' must be one of \['rbd', 'gravity', 'mb', 'none', 'load'\]"),
+        ({"prior_derivatives": "exact"}, r"prior_derivatives='exact'"),
+        ({"update_every": 0}, r"update_every=0"),
+        ({"init": "load"}, r"needs model_path"),
+        ({"lwpr": {"init_DD": 1.0}}, r"init_DD.*valid"),
+        ({"lwpr": {"w_gen": 2.0}}, r"w_gen=2.0"),
+    ],
+)
+def test_bad_options_are_named(spec: ControlSpec, options: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        make_agent("lwpr-ff", spec, **options)

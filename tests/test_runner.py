@@ -1,0 +1,179 @@
+"""The runner and the evaluate CLI through their public API."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.runner import RunResult, build_agent, parse_options, run_agent
+from scripts.evaluate import main
+from tests.helpers import FIG8
+
+ROOT = Path(__file__).resolve().parents[1]
+FAST = {"Tc": 2.0}
+CYCLE_KEYS = {
+    "cycle",
+    "rms_joint_deg",
+    "rms_joint_deg_avg",
+    "rms_task_mm",
+    "rms_task_mm_avg",
+    "num_rfs",
+}
+
+
+@pytest.fixture(scope="module")
+def recorded() -> RunResult:
+    return run_agent(
+        build_agent("pd"), FIG8, n_cycles=2, env_kwargs=FAST, progress=False, record=True
+    )
+
+
+def test_metrics_are_the_rms_of_the_recorded_cycles(recorded: RunResult) -> None:
+    trace = recorded.trace
+    assert trace is not None
+    assert trace["cycle"][0] == -1  # the lead-in is traced ...
+    assert [c.cycle for c in recorded.cycles] == [0, 1]  # ... but not scored
+    for c in recorded.cycles:
+        sel = trace["cycle"] == c.cycle
+        assert sel.sum() == 2000
+        joint = np.rad2deg(np.sqrt(np.mean((trace["q_d"][sel] - trace["q"][sel]) ** 2, axis=0)))
+        task = 1e3 * np.sqrt(np.mean((trace["x_d"][sel] - trace["x"][sel]) ** 2, axis=0))
+        np.testing.assert_allclose(c.rms_joint_deg, joint, rtol=1e-9)
+        np.testing.assert_allclose(c.rms_task_mm, task, rtol=1e-9)
+        assert c.rms_joint_deg_avg == pytest.approx(joint.mean())
+        assert c.num_rfs is None
+    assert np.all(np.diff(trace["time"]) > 0)
+    assert np.all(np.abs(trace["volts"]) <= 32)
+
+
+def test_result_json_has_the_documented_keys(recorded: RunResult) -> None:
+    data = json.loads(recorded.to_json())
+    assert set(data) == {"cycles", "config", "wall_time_s", "termination"}
+    assert all(set(c) == CYCLE_KEYS for c in data["cycles"])
+    assert data["config"]["agent"] == {"name": "pd", "config": {"kp": [200.0] * 3, "kd": [4.0] * 3}}
+    assert data["config"]["n_cycles"] == 2 and data["config"]["env_kwargs"] == FAST
+    assert "trace" in json.loads(recorded.to_json(include_trace=True))
+
+
+def test_learning_agents_report_their_rf_count() -> None:
+    agent = build_agent("lwpr-ff", FIG8, FAST, init="rbd")
+    (cycle,) = run_agent(agent, FIG8, env_kwargs=FAST, progress=False).cycles
+    assert cycle.num_rfs == list(agent.num_rfs) and min(cycle.num_rfs) >= 1
+
+
+def test_payload_schedule_loads_the_arm_from_its_cycle() -> None:
+    result = run_agent(
+        build_agent("pd"),
+        FIG8,
+        n_cycles=2,
+        env_kwargs=FAST,
+        progress=False,
+        payload_schedule={1: 2.0},
+    )
+    unloaded, loaded = result.cycles
+    assert loaded.rms_task_mm[2] > 1.5 * unloaded.rms_task_mm[2]  # PD sags under the load
+    assert result.config["payload_schedule"] == {1: 2.0}
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"payload_schedule": {5: 1.0}}, r"key 5 must be a cycle index in \[-1, 1\]"),
+        ({"payload_schedule": {0: -1.0}}, r"payload_schedule\[0\]=-1.0"),
+        ({"n_cycles": 0}, r"n_cycles=0"),
+        ({"env_kwargs": {"n_cycles": 3}}, r"not in env_kwargs"),
+    ],
+)
+def test_bad_run_arguments(kwargs: dict, message: str) -> None:
+    args = {"n_cycles": 2, "progress": False, **kwargs}
+    with pytest.raises(ValueError, match=message):
+        run_agent(build_agent("pd"), FIG8, **args)
+
+
+def test_agent_for_another_period_is_refused() -> None:
+    agent = build_agent("pd", FIG8, {"frame_skip": 2})
+    with pytest.raises(ValueError, match=r"dt=0\.002"):
+        run_agent(agent, FIG8, progress=False)
+
+
+def test_parse_options_reads_literals() -> None:
+    assert parse_options(
+        ["kp=150", "kd=[1, 2, 3]", "init=rbd", "lwpr={'w_gen': 0.3}", "meta=True", "x=None"]
+    ) == {
+        "kp": 150,
+        "kd": [1, 2, 3],
+        "init": "rbd",
+        "lwpr": {"w_gen": 0.3},
+        "meta": True,
+        "x": None,
+    }
+    with pytest.raises(ValueError, match="key=value"):
+        parse_options(["kp"])
+
+
+def test_evaluate_writes_per_cycle_json_and_model(tmp_path: Path) -> None:
+    out, model = tmp_path / "r.json", tmp_path / "m.npz"
+    code = main(
+        [
+            "--agent",
+            "lwpr-ff",
+            "--init",
+            "gravity",
+            "--env-opt",
+            "Tc=2.0",
+            "--agent-opt",
+            "update_every=5",
+            "--cycles",
+            "2",
+            "--seed",
+            "3",
+            "--out",
+            str(out),
+            "--save-model",
+            str(model),
+            "--no-progress",
+        ]
+    )
+    assert code == 0
+    data = json.loads(out.read_text())
+    assert [c["cycle"] for c in data["cycles"]] == [0, 1]
+    assert all(set(c) == CYCLE_KEYS for c in data["cycles"])
+    cfg = data["config"]
+    assert cfg["seed"] == 3 and cfg["env_kwargs"] == {"Tc": 2.0}
+    assert cfg["agent"]["config"]["init"] == "gravity"
+    assert cfg["agent"]["config"]["update_every"] == 5
+    assert data["wall_time_s"] > 0 and model.exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--agent", "lqr"], "unknown agent 'lqr'; valid agents: ["),
+        (["--agent", "ff", "--agent-opt", "gain=3"], "valid options: ['kd', 'kp']"),
+        (["--agent", "ff", "--agent-opt", "kp=-1"], "kp=-1"),
+        (["--agent", "lwpr-ff", "--init", "mbb"], "init='mbb' must be one of"),
+        (["--agent", "pd", "--save-model", "x.npz"], "has no model to save"),
+    ],
+)
+def test_evaluate_bad_input_exits_2(tmp_path: Path, capsys, args: list, message: str) -> None:
+    assert main([*args, "--out", str(tmp_path / "r.json"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert not (tmp_path / "r.json").exists()
+
+
+def test_evaluate_script_exit_code_without_traceback(tmp_path: Path) -> None:
+    proc = subprocess.run(
+        [sys.executable, "scripts/evaluate.py", "--agent", "nope", "--out", str(tmp_path / "r")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert "unknown agent 'nope'" in proc.stderr and "Traceback" not in proc.stderr
