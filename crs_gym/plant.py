@@ -140,8 +140,8 @@ class A460Plant:
         """An RGB frame from a fixed camera, headless (TinyRenderer)."""
         c = self.client
         view = c.computeViewMatrixFromYawPitchRoll(
-            cameraTargetPosition=[0.3, 0.0, 0.35],
-            distance=1.35,
+            cameraTargetPosition=[0.32, 0.0, 0.28],
+            distance=1.0,
             yaw=50.0,
             pitch=-25.0,
             roll=0.0,
@@ -163,6 +163,14 @@ class A460Plant:
             c.createMultiBody(baseMass=0.0, baseVisualShapeIndex=shape, basePosition=list(p))
             for p in points
         ]
+
+    def add_floor(self) -> None:
+        """A visual-only floor under the arm, for rendered frames."""
+        c = self.client
+        shape = c.createVisualShape(
+            pb.GEOM_BOX, halfExtents=[0.8, 0.8, 0.005], rgbaColor=[0.85, 0.85, 0.82, 1.0]
+        )
+        c.createMultiBody(baseMass=0.0, baseVisualShapeIndex=shape, basePosition=[0.2, 0.0, -0.005])
 
     def move_marker(self, body: int, point: NDArray[np.float64]) -> None:
         """Move a marker made by :meth:`add_markers`."""

@@ -369,6 +369,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             )
             return None
         if not self._markers:
+            self.plant.add_floor()
             path = self.reference.cycle[:: max(1, self.reference.n_cycle // 60), 9:12]
             self._markers = self.plant.add_markers(path, 0.006, (0.3, 0.3, 0.3, 1.0))
             self._markers += self.plant.add_markers(path[:1], 0.015, (0.9, 0.1, 0.1, 1.0))
