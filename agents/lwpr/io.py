@@ -8,7 +8,8 @@ A file holds these arrays:
 ``params``      JSON text of :class:`agents.lwpr.LWPRParams` (prior functions are not saved)
 ``shape``       ``[n_in, n_out]``
 ``layout``      JSON list of ``[field name, size code]`` of a packed RF row
-                (:data:`agents.lwpr.layout.FIELDS`; 0 scalar, 1 n_in, 2 n_in*n_in)
+                (:data:`agents.lwpr.layout.FIELDS`; 0 scalar, 1 n_in, 2 n_in*n_in,
+                3 n_in (``diag_only``) or n_in*n_in)
 ``counts``      ``(2, n_out)`` number of RFs and of pruned RFs per output
 ``stats``       number of updates, mean and variance of the raw inputs
 ``rf_<d>``      ``(K_d, stride)`` packed RF rows of output ``d``

@@ -5,7 +5,8 @@ State arrays (owned by :class:`agents.lwpr.model.LWPR`):
 - ``F``: ``(n_out, capacity, stride)`` packed RF rows (:mod:`agents.lwpr.layout`);
 - ``counts``: ``(2, n_out)`` int64, number of RFs and number of pruned RFs per output;
 - ``stats``: ``(1 + 2 n_in,)`` number of updates, mean and variance of the raw inputs;
-- ``metric``: ``(3, n_in * n_in)`` initial D, its factor M and the initial learning rates;
+- ``metric``: initial D, its factor M and the initial learning rates, ``(3, n_in * n_in)``
+  (``(3, n_in)`` diagonals for ``diag_only``);
 - ``prm``: numeric parameter vector (slots ``PRM_*`` of :mod:`agents.lwpr.rf`).
 """
 
@@ -138,10 +139,10 @@ def _update_output(Fd, nk, off, n, xn, yn, prm, ws):
 
 
 @njit(cache=True, error_model="numpy")
-def _trace_d(Fd, k, off, n):
+def _trace_d(Fd, k, off, n, diag):
     t = 0.0
     for i in range(n):
-        t += Fd[k, off[D] + i * n + i]
+        t += Fd[k, off[D] + (i if diag else i * n + i)]
     return t
 
 
@@ -171,7 +172,7 @@ def update(F, counts, stats, off, x, y, norm_in, norm_out, prm, metric, ws, yp_o
     w_gen = prm[PRM_W_GEN]
     max_rfs = prm[PRM_MAX_RFS]
     most = 0
-    nn = n * n
+    msize = n if prm[PRM_DIAG_ONLY] != 0.0 else n * n
     for d in range(y.shape[0]):
         yn = y[d] / norm_out[d]
         nk = counts[0, d]
@@ -183,7 +184,7 @@ def update(F, counts, stats, off, x, y, norm_in, norm_out, prm, metric, ws, yp_o
                 if w_max > 0.1 * w_gen and Fd[ind_max, off[TRUST]] != 0.0:
                     # the new RF inherits the closest RF's metric and learning rates
                     inherited = ws[WS_DWDM : WS_DWDM + 3]
-                    for i in range(nn):
+                    for i in range(msize):
                         inherited[0, i] = Fd[ind_max, off[D] + i]
                         inherited[1, i] = Fd[ind_max, off[M] + i]
                         inherited[2, i] = Fd[ind_max, off[ALPHA] + i]
@@ -195,8 +196,9 @@ def update(F, counts, stats, off, x, y, norm_in, norm_out, prm, metric, ws, yp_o
         elif w_sec > prm[PRM_W_PRUNE]:
             # paper (Section 3): of two overlapping RFs the one with the smaller receptive
             # field, i.e. the larger trace(D), is pruned; the reference C code the other one
-            tr_max = _trace_d(F[d], ind_max, off, n)
-            tr_sec = _trace_d(F[d], ind_sec, off, n)
+            diag = prm[PRM_DIAG_ONLY] != 0.0
+            tr_max = _trace_d(F[d], ind_max, off, n, diag)
+            tr_sec = _trace_d(F[d], ind_sec, off, n, diag)
             if prm[PRM_PRUNE_LARGER] != 0.0:
                 prune = ind_max if tr_max < tr_sec else ind_sec
             else:
@@ -301,10 +303,12 @@ def init_prior_rf(F, k, off, n, xn, beta0, slopes, weight, metric, prm):
     refine it like any RF (the pseudo-points are forgotten at the rate lambda).
     """
     init_rf(F, k, off, n, xn, beta0, n, metric, prm)
+    diag = prm[PRM_DIAG_ONLY] != 0.0
     for a in range(n):
         sgn = 1.0 if slopes[a] >= 0.0 else -1.0
         aa = a * n + a
-        ss2 = weight / F[k, off[D] + aa]
+        d_aa = F[k, off[D] + (a if diag else aa)]
+        ss2 = weight / d_aa
         F[k, off[U] + aa] = sgn
         F[k, off[P] + aa] = sgn
         F[k, off[SSS2] + a] = ss2
@@ -315,5 +319,5 @@ def init_prior_rf(F, k, off, n, xn, beta0, slopes, weight, metric, prm):
         F[k, off[SUM_W] + a] = weight
         F[k, off[N_DATA] + a] = weight
         F[k, off[MEAN_X] + a] = xn[a]
-        F[k, off[VAR_X] + a] = 1.0 / F[k, off[D] + aa]
+        F[k, off[VAR_X] + a] = 1.0 / d_aa
     F[k, off[TRUST]] = 1.0

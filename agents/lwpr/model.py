@@ -81,7 +81,7 @@ class LWPR:
         self._cutoff = float(p.cutoff)
         self._prior_weight = (2.0 * self.n_in + 1.0 if p.prior_weight is None
                               else float(p.prior_weight))
-        self._off = layout.offsets(self.n_in)
+        self._off = layout.offsets(self.n_in, bool(p.diag_only))
         self._F = np.zeros((self.n_out, _INITIAL_CAPACITY, int(self._off[-1])))
         self._counts = np.zeros((2, self.n_out), dtype=np.int64)
         self._stats = np.zeros(1 + 2 * self.n_in)
@@ -107,7 +107,7 @@ class LWPR:
         """A copy of one field of all RFs of ``output``, e.g. ``"c"``, ``"D"``, ``"beta"``
         (names in :data:`agents.lwpr.layout.FIELDS`), in the normalised spaces."""
         rows = self._F[output, : self._counts[0, output]]
-        return layout.unpack(rows, self.n_in)[name]
+        return layout.unpack(rows, self.n_in, bool(self.params.diag_only))[name]
 
     # ------------------------------------------------------------------ learning
     def update(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -169,8 +169,8 @@ def _require(name: str, value: Any, ok: Any, what: str) -> None:
 
 def metric_arrays(init_D: ArrayLike, init_alpha: ArrayLike, n: int,
                   diag_only: bool) -> np.ndarray:
-    """(D, M, alpha) of a new RF, flattened, shape ``(3, n*n)``; ``D = M^T M`` with M upper
-    triangular (Cholesky factor)."""
+    """(D, M, alpha) of a new RF, flattened, shape ``(3, n*n)``, or their diagonals, shape
+    ``(3, n)``, if ``diag_only``; ``D = M^T M`` with M upper triangular (Cholesky factor)."""
     d = np.asarray(init_D, dtype=np.float64)
     if d.ndim == 0:
         d = np.eye(n) * float(d)
@@ -190,6 +190,8 @@ def metric_arrays(init_D: ArrayLike, init_alpha: ArrayLike, n: int,
         a = np.full((n, n), float(a))
     if a.shape != (n, n) or not np.all(np.isfinite(a)) or np.any(a <= 0):
         raise ValueError(f"init_alpha={init_alpha!r} must be a positive scalar or {n}x{n} matrix")
+    if diag_only:
+        return np.stack([np.diag(d), np.diag(m), np.diag(a)])
     return np.stack([d.ravel(), m.ravel(), a.ravel()])
 
 

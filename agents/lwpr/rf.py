@@ -89,7 +89,7 @@ def activation(F, k, off, n, xn, diag, kernel):
     if diag:
         for i in range(n):
             dxi = xn[i] - F[k, oc + i]
-            q += dxi * dxi * F[k, od + i * n + i]
+            q += dxi * dxi * F[k, od + i]
     else:
         for i in range(n):
             acc = 0.0
@@ -235,7 +235,7 @@ def _dist_derivatives(F, k, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2,
     od = off[D]
     if diag:
         for a in range(n):
-            ij = a * n + a
+            ij = a
             aux = 2.0 * F[k, om + ij]
             dq = dx[a] * dx[a] * aux
             dwdm[ij] = dq * dwdq
@@ -355,11 +355,11 @@ def update_distance_metric(F, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws)
     max_m = 0.0
     for a in range(n):
         for b in range(a, a + 1 if diag else n):
-            max_m = max(max_m, abs(F[k, om + a * n + b]))
+            max_m = max(max_m, abs(F[k, om + (a if diag else a * n + b)]))
     meta_rate = prm[PRM_META_RATE]
     for a in range(n):
         for b in range(a, a + 1 if diag else n):
-            ij = a * n + b
+            ij = a if diag else a * n + b
             djdm = w_sw * dj2dm[ij] + dwdm[ij] * dj1dw
             ddjdmdm = 0.0
             if meta:
@@ -384,8 +384,8 @@ def metric_from_factor(F, k, off, n, diag):
     od = off[D]
     if diag:
         for a in range(n):
-            v = F[k, om + a * n + a]
-            F[k, od + a * n + a] = v * v
+            v = F[k, om + a]
+            F[k, od + a] = v * v
         return
     for i in range(n):
         for j in range(i + 1):
@@ -425,15 +425,18 @@ def check_add_projection(F, k, off, n, prm):
 def init_rf(F, k, off, n, xn, beta0, nreg, metric, prm):
     """Reset RF ``k`` to a new RF centred at ``xn`` with offset ``beta0``, ``nreg`` projections
     along the first input axes, and the distance metric D, its factor M and the learning
-    rates from the rows of ``metric`` (flattened n*n each)."""
+    rates from the rows of ``metric`` (flattened n*n each, or their diagonals for a
+    ``diag_only`` model)."""
     F[k, :] = 0.0
-    for i in range(n * n):
+    diag = prm[PRM_DIAG_ONLY] != 0.0
+    for i in range(n if diag else n * n):
         F[k, off[D] + i] = metric[0, i]
         F[k, off[M] + i] = metric[1, i]
         F[k, off[ALPHA] + i] = metric[2, i]
     for a in range(n):
-        for b in range(a, n):
-            F[k, off[B] + a * n + b] = math.log(F[k, off[ALPHA] + a * n + b] + 1e-10)
+        for b in range(a, a + 1 if diag else n):
+            ij = a if diag else a * n + b
+            F[k, off[B] + ij] = math.log(F[k, off[ALPHA] + ij] + 1e-10)
     for i in range(n):
         F[k, off[C] + i] = xn[i]
     F[k, off[BETA0]] = beta0

@@ -165,11 +165,11 @@ def test_pruning_removes_the_smaller_receptive_field(tmp_path: Path) -> None:
         model.save(path)
         with np.load(path) as f:
             data = {k: f[k] for k in f.files}
-        rfs = unpack(data["rf_0"], 1)
+        rfs = unpack(data["rf_0"], 1, True)
         two = {k: np.concatenate([v, v]) for k, v in rfs.items()}
         two["D"][1] = [[2.0]]
         two["M"][1] = [[np.sqrt(2.0)]]
-        data["rf_0"] = pack(two, 1)
+        data["rf_0"] = pack(two, 1, True)
         data["counts"] = np.array([[2], [0]])
         np.savez(path, **data)
         loaded = LWPR.load(path)
