@@ -90,6 +90,7 @@ def fig2(series: dict[str, Series], path: Path) -> Path:
     ax.set_yscale("log")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8, ncol=2)
+    ax_rf.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     ax_rf.set_ylabel("RFs per output")
     ax_rf.set_xlabel("cycle")
     ax_rf.grid(alpha=0.3)
@@ -143,6 +144,7 @@ def fig_payload(series: dict[str, Series], settings: Settings, path: Path) -> Pa
         ls="--",
         label=f"+{settings.payload_kg:g} kg at the tool",
     )
+    ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     ax.set_xlabel("cycle")
     ax.set_ylabel("avg RMS task error (mm)")
     ax.set_yscale("log")
