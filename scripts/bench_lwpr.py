@@ -29,7 +29,7 @@ from agents.lwpr.benchmark import (
 REFERENCE = {"9-3 small": (37_000, 57_000, 80), "9-3 large": (5_700, 5_700, 580),
              "cross2d": (390_000, 1_000_000, 41)}
 # Model sizes of the 9->3 cases, chosen by init_D (other parameters at their defaults).
-SIZES = {"9-3 small": dict(init_D=1.0, w_gen=0.1), "9-3 large": dict(init_D=6.0, w_gen=0.1)}
+SIZES = {"9-3 small": dict(init_D=5.0, w_gen=0.05), "9-3 large": dict(init_D=7.0, w_gen=0.1)}
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -61,14 +61,17 @@ def main(argv: list[str] | None = None) -> None:
               f"{r.predictions_per_s:,.0f} predictions/s", flush=True)
 
     print(f"\nkernel load/compile before the first update: {warmup:.2f} s\n")
-    print(f"{'case':<10} {'RFs/output':>16} {'updates/s':>10} {'pred/s':>10} {'pred+conf/s':>12}"
-          f" {'ref upd/s':>10} {'ref pred/s':>10} {'upd/ref':>8} {'pred/ref':>8}")
+    print("rates per second of CPU time (wall-clock rates in brackets)")
+    print(f"{'case':<10} {'RFs/output':>14} {'updates/s':>20} {'predictions/s':>20} "
+          f"{'pred+conf/s':>11} {'ref upd/s':>9} {'ref pred/s':>10} {'upd/ref':>7} {'pred/ref':>8}")
     for r in results:
         ru, rp, _ = REFERENCE[r.name]
         rfs = "/".join(str(k) for k in r.num_rfs)
-        print(f"{r.name:<10} {rfs:>16} {r.updates_per_s:>10,.0f} {r.predictions_per_s:>10,.0f}"
-              f" {r.predictions_conf_per_s:>12,.0f} {ru:>10,} {rp:>10,}"
-              f" {r.updates_per_s / ru:>8.2f} {r.predictions_per_s / rp:>8.2f}")
+        upd = f"{r.updates_per_s:,.0f} ({r.wall_updates_per_s:,.0f})"
+        pred = f"{r.predictions_per_s:,.0f} ({r.wall_predictions_per_s:,.0f})"
+        print(f"{r.name:<10} {rfs:>14} {upd:>20} {pred:>20} {r.predictions_conf_per_s:>11,.0f}"
+              f" {ru:>9,} {rp:>10,} {r.updates_per_s / ru:>7.2f}"
+              f" {r.predictions_per_s / rp:>8.2f}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"warmup_s": warmup, "n_train": args.n_train,
                                     "results": [dataclasses.asdict(r) for r in results],

@@ -56,7 +56,8 @@ def nmse(Y: np.ndarray, Yp: np.ndarray) -> np.ndarray:
 
 @dataclass
 class SpeedResult:
-    """Rates of one speed run."""
+    """Rates of one speed run, per second of process CPU time (robust to other processes on a
+    shared machine) and per second of wall-clock time."""
 
     name: str
     n_in: int
@@ -66,31 +67,40 @@ class SpeedResult:
     updates_per_s: float
     predictions_per_s: float
     predictions_conf_per_s: float
+    wall_updates_per_s: float
+    wall_predictions_per_s: float
     first_update_s: float
+
+
+def _rates(calls: int, run: Any) -> tuple[float, float]:
+    """(CPU, wall) calls per second of ``run()``."""
+    c0, w0 = time.process_time(), time.perf_counter()
+    run()
+    return calls / (time.process_time() - c0), calls / (time.perf_counter() - w0)
 
 
 def time_online(name: str, model: LWPR, X: np.ndarray, Y: np.ndarray,
                 Xq: np.ndarray) -> SpeedResult:
     """Train ``model`` online on (X, Y), one ``update`` per row, then query each row of ``Xq``
-    with ``predict`` (and once more with confidence); wall-clock rates per call."""
+    with ``predict`` (and once more with confidence); rates per call."""
     t0 = time.perf_counter()
     model.update(X[0], Y[0])
     first = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    for t in range(1, X.shape[0]):
-        model.update(X[t], Y[t])
-    upd = (X.shape[0] - 1) / (time.perf_counter() - t0)
+
+    def train() -> None:
+        for t in range(1, X.shape[0]):
+            model.update(X[t], Y[t])
+
+    def query(conf: bool) -> None:
+        for x in Xq:
+            model.predict(x, return_conf=conf)
+
+    upd, upd_wall = _rates(X.shape[0] - 1, train)
     model.predict(Xq[0])
-    t0 = time.perf_counter()
-    for x in Xq:
-        model.predict(x)
-    pred = Xq.shape[0] / (time.perf_counter() - t0)
-    t0 = time.perf_counter()
-    for x in Xq:
-        model.predict(x, return_conf=True)
-    pred_c = Xq.shape[0] / (time.perf_counter() - t0)
+    pred, pred_wall = _rates(Xq.shape[0], lambda: query(False))
+    pred_c, _ = _rates(Xq.shape[0], lambda: query(True))
     return SpeedResult(name, model.n_in, model.n_out, X.shape[0], model.num_rfs, upd, pred,
-                       pred_c, first)
+                       pred_c, upd_wall, pred_wall, first)
 
 
 def load_reference(name: str, seed: int) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
