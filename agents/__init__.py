@@ -4,6 +4,7 @@
 lists them.
 """
 
+import agents.residual  # noqa: F401  (registers "residual")
 from agents import ct, ff, lwpr_ff, pd  # noqa: F401  (registers the agents)
 from agents.base import Agent, ControlSpec, agent_names, make_agent
 
