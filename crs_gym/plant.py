@@ -46,6 +46,8 @@ class A460Plant:
         self.client = BulletClient(connection_mode=pb.GUI if gui else pb.DIRECT)
         c = self.client
         self._cid = c._client
+        if gui:
+            c.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0)
         c.setGravity(0.0, 0.0, -GRAVITY)
         c.setTimeStep(self.dt)
         self.robot = c.loadURDF(str(urdf), useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE)

@@ -29,6 +29,7 @@ OBS_SLICES = {
 _Q_MARGIN = 0.2  # rad beyond the joint limits that the measured-angle bounds allow
 _QD_OBS_MAX = 10.0  # rad/s, bound of the measured velocity (a velocity register saturates here)
 _QDD_D_MAX = 50.0  # rad/s^2, the largest desired acceleration a trajectory may ask for
+_HUMAN_RENDER_EVERY = 20  # 1 ms steps between GUI updates in render_mode="human" (50 Hz)
 _ERROR_SCALE = np.deg2rad(1.0)  # rad; a 1 deg error on one joint costs 1 per step
 
 
@@ -298,7 +299,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if terminated:
             info["termination"] = termination
         truncated = self._end_step is not None and self._k >= self._end_step and not terminated
-        if self.render_mode == "human":
+        if self.render_mode == "human" and self._k % _HUMAN_RENDER_EVERY < self.frame_skip:
             self.render()
         return self._get_obs(ref), reward / steps_done, terminated, truncated, info
 
