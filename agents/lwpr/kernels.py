@@ -60,6 +60,7 @@ from agents.lwpr.rf import (
     check_add_projection,
     init_rf,
     project,
+    q_limit,
     update_distance_metric,
     update_means,
     update_regression,
@@ -96,6 +97,8 @@ def _update_output(Fd, nk, off, n, xn, yn, prm, ws):
     upd_d = prm[PRM_UPDATE_D] != 0.0
     tau = prm[PRM_TAU_LAMBDA]
     fin = prm[PRM_FINAL_LAMBDA]
+    # lighter RFs are neither updated nor candidates for templates or pruning
+    q_max = q_limit(min(UPDATE_CUTOFF, 0.1 * prm[PRM_W_GEN]))
     w_max = 0.0
     w_sec = 0.0
     ind_max = -1
@@ -104,7 +107,7 @@ def _update_output(Fd, nk, off, n, xn, yn, prm, ws):
     sum_w = 0.0
     xmz = ws[WS_XMZ]
     for k in range(nk):
-        w, dwdq, ddwdqdq = activation(Fd, k, off, n, xn, diag, kernel)
+        w, dwdq, ddwdqdq = activation(Fd, k, off, n, xn, diag, kernel, q_max)
         if w > w_sec:
             if w > w_max:
                 ind_sec = ind_max
@@ -218,12 +221,13 @@ def _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
     xc = ws[WS_XMZ]
     xu = ws[WS_XU]
     s = ws[WS_S]
+    q_max = q_limit(cutoff)
     sum_w = 0.0
     sum_wy = 0.0
     sum_wyy = 0.0
     sum_conf = 0.0
     for k in range(nk):
-        w = activation(Fd, k, off, n, xn, diag, kernel)[0]
+        w = activation(Fd, k, off, n, xn, diag, kernel, q_max)[0]
         if w <= cutoff or Fd[k, off[TRUST]] == 0.0:
             continue
         nr = int(Fd[k, off[N_REG]])
@@ -285,10 +289,11 @@ def max_weights(F, counts, off, x, norm_in, prm, ws, out):
     xn = _normalised(x, norm_in, ws)
     diag = prm[PRM_DIAG_ONLY] != 0.0
     kernel = int(prm[PRM_KERNEL])
+    q_max = q_limit(prm[PRM_W_GEN])  # only compared with w_gen
     for d in range(out.shape[0]):
         wm = 0.0
         for k in range(counts[0, d]):
-            wm = max(wm, activation(F[d], k, off, n, xn, diag, kernel)[0])
+            wm = max(wm, activation(F[d], k, off, n, xn, diag, kernel, q_max)[0])
         out[d] = wm
 
 

@@ -74,6 +74,7 @@ class LWPR:
         self.params = p
         self.prior = prior
         self.prior_jacobian = prior_jacobian
+        self._has_prior = prior is not None or prior_jacobian is not None
         self._metric = metric_arrays(p.init_D, p.init_alpha, self.n_in, bool(p.diag_only))
         self._norm_in = norm_vector("norm_in", p.norm_in, self.n_in)
         self._norm_out = norm_vector("norm_out", p.norm_out, self.n_out)
@@ -86,6 +87,7 @@ class LWPR:
         self._counts = np.zeros((2, self.n_out), dtype=np.int64)
         self._stats = np.zeros(1 + 2 * self.n_in)
         self._ws = rf.workspace(self.n_in)
+        self._conf_scratch = np.empty(self.n_out)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -119,7 +121,7 @@ class LWPR:
         """
         x = self._vector(x, self.n_in, "x")
         y = self._vector(y, self.n_out, "y")
-        if self.prior is not None or self.prior_jacobian is not None:
+        if self._has_prior:
             if not np.all(np.isfinite(y)):
                 raise ValueError(f"y has a non-finite entry: {y!r}")
             self._apply_prior(x)
@@ -155,10 +157,10 @@ class LWPR:
             changes the model
         """
         x = self._vector(x, self.n_in, "x")
-        if create and (self.prior is not None or self.prior_jacobian is not None):
+        if create and self._has_prior:
             self._apply_prior(x)
         y = np.empty(self.n_out)
-        conf = np.empty(self.n_out)
+        conf = np.empty(self.n_out) if return_conf else self._conf_scratch
         if kernels.predict(self._F, self._counts, self._off, x, self._norm_in, self._norm_out,
                            self._prm, self._cutoff, return_conf, self._ws, y, conf) < 0:
             raise ValueError(f"x has a non-finite entry: {x!r}")
@@ -183,7 +185,7 @@ class LWPR:
             raise ValueError("X has a non-finite entry")
         Y = np.empty((X.shape[0], self.n_out))
         C = np.empty((X.shape[0], self.n_out))
-        if create and (self.prior is not None or self.prior_jacobian is not None):
+        if create and self._has_prior:
             for t in range(X.shape[0]):
                 Y[t], C[t] = self.predict(X[t], return_conf=True)
         else:
@@ -230,6 +232,7 @@ class LWPR:
                      "_stats"):
             setattr(new, name, getattr(self, name).copy())
         new._ws = rf.workspace(self.n_in)
+        new._conf_scratch = np.empty(self.n_out)
         return new
 
     def __repr__(self) -> str:

@@ -81,8 +81,11 @@ WS_SIZES = (1, 1, 2, 1, 1, 1, 1, 2, 2, 2, 2, 1, 1, 1, 1)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def activation(F, k, off, n, xn, diag, kernel):
-    """Kernel weight (10) ``w`` of ``xn`` and ``dw/dq``, ``d2w/dq2`` in ``q = dx' D dx``."""
+def activation(F, k, off, n, xn, diag, kernel, q_max):
+    """Kernel weight (10) ``w`` of ``xn`` and ``dw/dq``, ``d2w/dq2`` in ``q = dx' D dx``.
+
+    Weights the caller would discard anyway (``q > q_max``, see :func:`q_limit`) are returned
+    as exact zeros without evaluating the exponential."""
     oc = off[C]
     od = off[D]
     q = 0.0
@@ -96,6 +99,8 @@ def activation(F, k, off, n, xn, diag, kernel):
             for j in range(n):
                 acc += F[k, od + i * n + j] * (xn[j] - F[k, oc + j])
             q += (xn[i] - F[k, oc + i]) * acc
+    if q > q_max:
+        return 0.0, 0.0, 0.0
     if kernel == KERNEL_GAUSSIAN:
         w = math.exp(-0.5 * q)
         return w, -0.5 * w, 0.25 * w
@@ -103,6 +108,12 @@ def activation(F, k, off, n, xn, diag, kernel):
     if u < 0.0:
         return 0.0, 0.0, 0.0
     return u * u, -0.5 * u, 0.125
+
+
+@njit(cache=True, error_model="numpy")
+def q_limit(w_min):
+    """Squared distance beyond which the Gaussian weight is below ``w_min`` (with a margin)."""
+    return -2.0 * math.log(w_min) + 1e-6
 
 
 @njit(cache=True, error_model="numpy")
