@@ -47,30 +47,23 @@ Array = NDArray[np.float64]
 INITS = ("rbd", "gravity", "mb", "none", "load")
 PRIOR_DERIVATIVES = ("analytic", "numeric")
 
-#: Input normalisation of ``x = (q, qd, qdd_d)`` (rad, rad/s, rad/s^2): about the peak-to-peak
-#: range of each on the figure-8 at Tc = 8 s (joint angles 0.4, 0.6, 1.0 rad; speeds 0.6, 0.6,
-#: 1.0 rad/s; accelerations 1.0, 0.6, 1.0 rad/s^2), rounded to 0.5 so that one normalised unit
-#: is a comparable fraction of the task in every input.
+#: Input normalisation of ``x = (q, qd, qdd_d)`` (rad, rad/s, rad/s^2). On the figure-8 at
+#: Tc = 8 s the peak-to-peak ranges are: joint angles 0.4, 0.6, 1.0 rad; speeds 0.6, 0.6,
+#: 1.0 rad/s; accelerations 1.0, 0.6, 1.0 rad/s^2. One value, 0.5, is within a factor of two of
+#: each, so one normalised unit is a comparable fraction of the task in every input.
 NORM_IN_DEFAULT = (0.5,) * 9
-#: LWPR hyper-parameters (:class:`agents.lwpr.LWPRParams`) this agent starts from; the option
-#: ``lwpr={...}`` overrides any of them. ``norm_out`` 5 V is the size of the volts the figure-8
-#: needs (gravity and back-EMF, up to about 10 V). ``init_D`` and ``w_gen`` set how wide a new
-#: receptive field is and how far apart they are created: with D = 4 (width 0.5 normalised
-#: units, a quarter of the task's range) the figure-8 is covered by a bounded number of RFs.
+#: LWPR hyper-parameters (:class:`agents.lwpr.LWPRParams`) this agent sets; the others keep
+#: the library's (reference C library) defaults, and the option ``lwpr={...}`` overrides any.
+#: ``norm_out`` 5 V is the size of the volts the figure-8 needs (gravity and back-EMF, up to
+#: about 10 V). ``init_D`` sets the width of a new receptive field, ``1 / sqrt(D)`` = 0.5
+#: normalised units (0.25 rad, rad/s or rad/s^2, a quarter to a half of each range), and
+#: ``w_gen`` how far apart new ones are made (a new RF where no RF is activated above 0.2):
+#: wide fields keep the RF count, and so the per-step cost, small.
 LWPR_DEFAULTS: dict[str, Any] = {
     "norm_in": list(NORM_IN_DEFAULT),
     "norm_out": 5.0,
     "init_D": 4.0,
-    "init_alpha": 10.0,
     "w_gen": 0.2,
-    "w_prune": 0.9,
-    "penalty": 1e-6,
-    "diag_only": True,
-    "update_D": True,
-    "meta": False,
-    "init_lambda": 0.999,
-    "final_lambda": 0.99999,
-    "tau_lambda": 0.9999,
 }
 
 
