@@ -147,7 +147,7 @@ class LWPR:
     def predict(self, x: np.ndarray, return_conf: bool = False,
                 create: bool = True) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
         """Prediction (11) at ``x``, shape ``(n_out,)``; outputs without an active
-        trustworthy RF predict 0 (confidence ``inf``).
+        trustworthy RF predict 0 with confidence ``inf`` (the reference library returns 1e20).
 
         :param return_conf: also return the confidence, the predictive standard deviation of
             the reference library: ``sqrt(sum_k w_k (s2_k + y_k^2) - W y^2) / W`` with

@@ -74,10 +74,10 @@ N_PRM = 15
 KERNEL_GAUSSIAN = 0
 KERNEL_BISQUARE = 1
 
-# Scratch vectors of the workspace tuple and their size codes (1 = n, 2 = n * n).
+# Rows of the workspace (scratch vectors of length n * n, see :func:`workspace`).
 WS_XN, WS_XMZ, WS_XRES, WS_YRES, WS_ECV, WS_YTARGET, WS_XU = 0, 1, 2, 3, 4, 5, 6
 WS_DWDM, WS_DJ2DM, WS_DDWDMDM, WS_DDJ2DMDM, WS_DX, WS_PS, WS_PSE, WS_S = range(7, 15)
-WS_SIZES = (1, 1, 2, 1, 1, 1, 1, 2, 2, 2, 2, 1, 1, 1, 1)
+N_WS = 15
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -277,7 +277,8 @@ def _dist_derivatives(F, k, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2,
 @njit(cache=True, error_model="numpy")
 def _step_entry(F, k, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m):
     """Gradient step (12) on one entry of M; with meta learning the incremental
-    delta-bar-delta rule (Sutton 1992) adapts its rate. Returns True if the rate was halved."""
+    delta-bar-delta rule (Sutton 1992) adapts its rate. A step larger than a tenth of the
+    largest entry of M is not taken; the rate is halved instead (reference safety rule)."""
     oa = off[ALPHA]
     if meta:
         aux = meta_rate * trans_mul * djdm * F[k, off[HM] + ij]
@@ -291,9 +292,8 @@ def _step_entry(F, k, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m)
     delta = F[k, oa + ij] * trans_mul * djdm
     if delta > 0.1 * max_m:
         F[k, oa + ij] *= 0.5
-        return True
-    F[k, off[M] + ij] -= delta
-    return False
+    else:
+        F[k, off[M] + ij] -= delta
 
 
 @njit(cache=True, error_model="numpy")
@@ -463,4 +463,4 @@ def init_rf(F, k, off, n, xn, beta0, nreg, metric, prm):
 
 def workspace(n: int) -> np.ndarray:
     """Scratch vectors for the kernels, one row each (allocated once per model)."""
-    return np.zeros((len(WS_SIZES), n * n))
+    return np.zeros((N_WS, n * n))
