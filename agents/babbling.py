@@ -50,13 +50,19 @@ class BabblingData:
         return len(self.X)
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write ``X``, ``Y`` and the config (JSON) to an ``.npz`` file at exactly ``path``."""
+        """Write ``X``, ``Y`` and the config (JSON) to an ``.npz`` file.
+
+        :param path: the file, written at exactly this name.
+        """
         with open(path, "wb") as fh:
             np.savez(fh, X=self.X, Y=self.Y, config=np.array(json.dumps(self.config, default=str)))
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> BabblingData:
-        """Read a file written by :meth:`save`."""
+        """Read a file written by :meth:`save`.
+
+        :param path: the file.
+        """
         with np.load(path, allow_pickle=False) as data:
             return cls(data["X"], data["Y"], json.loads(str(data["config"])))
 

@@ -117,5 +117,10 @@ def benchmark_agents(
     env_id: str = DEFAULT_ENV_ID,
     n_cycles: int = 1,
 ) -> list[StepTiming]:
-    """:func:`time_agent` of every case (default :data:`CASES`)."""
+    """:func:`time_agent` of every case.
+
+    :param cases: ``(label, agent name, options)`` triples (``None``: :data:`CASES`).
+    :param env_id: env to run on.
+    :param n_cycles: trajectory cycles per case.
+    """
     return [time_agent(*case, env_id=env_id, n_cycles=n_cycles) for case in (cases or CASES)]

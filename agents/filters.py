@@ -60,7 +60,10 @@ class Butterworth:
         self._z = np.zeros((len(self.sos), 2, n_channels))
 
     def reset(self, x0: ArrayLike | None = None) -> None:
-        """Clear the state, or set it to the steady state of a constant input ``x0``."""
+        """Clear the state, or set it to the steady state of a constant input.
+
+        :param x0: that input, one value per channel (or one for all); ``None``: zero state.
+        """
         if x0 is None:
             self._z[:] = 0.0
         else:
@@ -68,7 +71,10 @@ class Butterworth:
             self._z[:] = self._zi_step[:, :, None] * x
 
     def __call__(self, x: ArrayLike) -> Array:
-        """Filter one sample ``x`` (one value per channel); returns the filtered sample."""
+        """Filter one sample; returns the filtered sample.
+
+        :param x: the sample, one value per channel.
+        """
         y = np.asarray(x, dtype=np.float64)
         for (b0, b1, b2, a1, a2), z in zip(self._coefs, self._z, strict=True):
             u = y

@@ -209,7 +209,10 @@ class LWPRFFAgent(Agent):
         return self.lwpr.num_rfs
 
     def train(self, data: BabblingData) -> None:
-        """Update the model with every point of ``data``, in order (the ``mb`` initialisation)."""
+        """Update the model with every point of ``data``, in order (the ``mb`` initialisation).
+
+        :param data: training points of the map (16).
+        """
         for x, y in zip(data.X, data.Y, strict=True):
             self.lwpr.update(x, y)
 
@@ -217,6 +220,8 @@ class LWPRFFAgent(Agent):
         """Write the learned model to ``path`` and its prior kind to ``path + ".json"``.
 
         ``LWPRFFAgent.load(path, spec)`` continues with the same predictions.
+
+        :param path: the model file (``.npz``).
         """
         self.lwpr.save(path)
         Path(f"{os.fspath(path)}.json").write_text(
@@ -225,7 +230,12 @@ class LWPRFFAgent(Agent):
 
     @classmethod
     def load(cls, path: str | os.PathLike[str], spec: ControlSpec, **options: Any) -> LWPRFFAgent:
-        """An agent continuing a model saved by :meth:`save` (``init="load"``)."""
+        """An agent continuing a model saved by :meth:`save` (``init="load"``).
+
+        :param path: the model file.
+        :param spec: the control period and supply.
+        :param options: further options (gains, ``update_every``, ``cutoff_hz``, ...).
+        """
         return cls(spec, init="load", model_path=os.fspath(path), **options)
 
     def _read_prior_kind(self) -> str:

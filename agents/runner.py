@@ -65,7 +65,10 @@ class RunResult:
     trace: dict[str, NDArray[Any]] | None = field(default=None, repr=False)
 
     def to_dict(self, include_trace: bool = False) -> dict[str, Any]:
-        """Plain data (lists, numbers, strings); the trace only if asked for."""
+        """Plain data (lists, numbers, strings).
+
+        :param include_trace: add the per-step trace, if recorded.
+        """
         out = {
             "cycles": [asdict(c) for c in self.cycles],
             "config": self.config,
@@ -77,7 +80,11 @@ class RunResult:
         return out
 
     def to_json(self, include_trace: bool = False, indent: int = 2) -> str:
-        """JSON text of :meth:`to_dict` (non-JSON config values, e.g. objects, as strings)."""
+        """JSON text of :meth:`to_dict` (non-JSON config values, e.g. objects, as strings).
+
+        :param include_trace: add the per-step trace, if recorded.
+        :param indent: JSON indentation.
+        """
         return json.dumps(self.to_dict(include_trace), indent=indent, default=str)
 
 
@@ -111,7 +118,12 @@ class _CycleScore:
 def make_env(
     env_id: str = DEFAULT_ENV_ID, n_cycles: int | None = 1, env_kwargs: dict[str, Any] | None = None
 ) -> gym.Env:
-    """``gym.make(env_id, n_cycles=n_cycles, **env_kwargs)``, refusing a second ``n_cycles``."""
+    """``gym.make(env_id, n_cycles=n_cycles, **env_kwargs)``.
+
+    :param env_id: registered env id.
+    :param n_cycles: trajectory cycles per episode (``None``: endless).
+    :param env_kwargs: further ``gym.make`` arguments; ``n_cycles`` among them is refused.
+    """
     kwargs = dict(env_kwargs or {})
     if "n_cycles" in kwargs:
         raise ValueError("give n_cycles as the run's argument, not in env_kwargs")
@@ -121,7 +133,11 @@ def make_env(
 def control_spec(
     env_id: str = DEFAULT_ENV_ID, env_kwargs: dict[str, Any] | None = None
 ) -> ControlSpec:
-    """The :class:`ControlSpec` of an env (made and closed again)."""
+    """The :class:`ControlSpec` of an env (made and closed again).
+
+    :param env_id: registered env id.
+    :param env_kwargs: further ``gym.make`` arguments (e.g. ``frame_skip`` changes the period).
+    """
     env = make_env(env_id, 1, env_kwargs)
     try:
         return ControlSpec.from_env(env)
@@ -135,7 +151,14 @@ def build_agent(
     env_kwargs: dict[str, Any] | None = None,
     **options: Any,
 ) -> Agent:
-    """``make_agent(name, spec, **options)`` with the spec of the env the agent will run on."""
+    """``make_agent(name, spec, **options)`` with the spec of the env the agent will run on.
+
+    :param name: registered agent name (:func:`agents.agent_names`).
+    :param env_id: the env the agent is for.
+    :param env_kwargs: that env's ``gym.make`` arguments.
+    :param options: the agent's options.
+    :raises ValueError: for an unknown name or option, listing the valid ones.
+    """
     return make_agent(name, control_spec(env_id, env_kwargs), **options)
 
 
@@ -258,6 +281,7 @@ def parse_options(pairs: list[str] | None) -> dict[str, Any]:
     """``["kp=150", "lwpr={'init_D': 2.0}", "init=rbd"]`` -> options, values read as Python
     literals (numbers, lists, dicts, bools, None) and kept as strings otherwise.
 
+    :param pairs: ``key=value`` strings (``None``: no options).
     :raises ValueError: for an item without ``=``.
     """
     options: dict[str, Any] = {}

@@ -74,14 +74,21 @@ def test_rbd_error_falls_over_cycles_and_beats_ff() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("init", ["rbd", "gravity", "mb"])
+@pytest.mark.parametrize("init", ["rbd", "gravity"])
 def test_twenty_cycles_learn_below_ff_with_bounded_rfs(init: str) -> None:
-    agent = build_agent("lwpr-ff", init=init, babble_points=50_000)
-    result = run_agent(agent, FIG8, n_cycles=20, progress=False)
+    result = run_agent(build_agent("lwpr-ff", init=init), FIG8, n_cycles=20, progress=False)
     first, last = result.cycles[0], result.cycles[-1]
     assert last.rms_joint_deg_avg < 0.5 * first.rms_joint_deg_avg
-    assert last.rms_task_mm_avg < _ff_error().rms_task_mm_avg
-    assert max(last.num_rfs) < 100
+    assert last.rms_task_mm_avg < 0.5 * _ff_error().rms_task_mm_avg
+    assert max(last.num_rfs) < 50
+
+
+@pytest.mark.slow
+def test_fifty_thousand_babbling_points_start_ahead_of_ff() -> None:
+    agent = build_agent("lwpr-ff", init="mb", babble_points=50_000)
+    result = run_agent(agent, FIG8, n_cycles=3, progress=False)
+    ff = _ff_error()
+    assert all(c.rms_task_mm_avg < ff.rms_task_mm_avg for c in result.cycles)
 
 
 def test_save_after_five_cycles_and_continue_bit_for_bit(spec: ControlSpec, tmp_path: Path) -> None:
