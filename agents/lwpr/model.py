@@ -49,6 +49,11 @@ class LWPR:
     trustworthy, so it predicts at once and data soon dominate). Because of this,
     :meth:`predict` may create RFs; pass ``create=False`` for a query without side effects.
 
+    The numerical work runs in numba kernels (:mod:`agents.lwpr.kernels`) over packed arrays,
+    so one ``update`` or ``predict`` is one compiled call. They are compiled once per
+    installation (tens of seconds) and then loaded from numba's cache (well under a second
+    per process). A model owns one scratch workspace: do not share it between threads.
+
     :param n_in: input dimension
     :param n_out: output dimension
     :param prior: known (possibly partial) model of the map, for Algorithm 1
