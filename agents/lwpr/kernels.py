@@ -1,13 +1,17 @@
 """Model-level numba kernels: one update or prediction over all outputs and RFs.
 
-State arrays (owned by :class:`agents.lwpr.model.LWPR`):
+State arrays (owned by :class:`agents.lwpr.model.LWPR`), bundled so that a call passes few
+arguments (numba's dispatch cost grows with their number):
 
 - ``F``: ``(n_out, capacity, stride)`` packed RF rows (:mod:`agents.lwpr.layout`);
-- ``counts``: ``(2, n_out)`` int64, number of RFs and number of pruned RFs per output;
-- ``stats``: ``(1 + 2 n_in,)`` number of updates, mean and variance of the raw inputs;
-- ``metric``: initial D, its factor M and the initial learning rates, ``(3, n_in * n_in)``
-  (``(3, n_in)`` diagonals for ``diag_only``);
-- ``prm``: numeric parameter vector (slots ``PRM_*`` of :mod:`agents.lwpr.rf`).
+- ``ints`` (int64): the field offsets of a row (``N_OFF`` entries), then ``counts``, the
+  number of RFs and the number of pruned RFs per output (``2 n_out``);
+- ``reals`` (float64): the numeric parameters ``prm`` (slots ``PRM_*`` of
+  :mod:`agents.lwpr.rf`), ``norm_in``, ``norm_out`` and ``stats`` (number of updates, mean
+  and variance of the raw inputs, ``1 + 2 n_in``);
+- ``ws``: the workspace rows of :func:`agents.lwpr.rf.workspace`, then three rows ``metric``:
+  the initial D, its factor M and the initial learning rates, flattened (diagonals for
+  ``diag_only``).
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ import math
 
 from numba import njit
 
+from agents.lwpr.layout import FIELDS
 from agents.lwpr.rf import (
     ALPHA,
     BETA,
@@ -23,7 +28,10 @@ from agents.lwpr.rf import (
     LAMBDA,
     MEAN_X,
     N_DATA,
+    N_PRM,
     N_REG,
+    N_WS,
+    PRM_CUTOFF,
     PRM_DIAG_ONLY,
     PRM_FINAL_LAMBDA,
     PRM_KERNEL,
@@ -68,6 +76,19 @@ from agents.lwpr.rf import (
 
 ERR_X = -1
 ERR_Y = -2
+N_OFF = len(FIELDS) + 1
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def unbundle(ints, reals, n, n_out):
+    """Views ``off, counts, prm, norm_in, norm_out, stats`` of the bundled state."""
+    off = ints[:N_OFF]
+    counts = ints[N_OFF : N_OFF + 2 * n_out].reshape((2, n_out))
+    prm = reals[:N_PRM]
+    norm_in = reals[N_PRM : N_PRM + n]
+    norm_out = reals[N_PRM + n : N_PRM + n + n_out]
+    stats = reals[N_PRM + n + n_out : N_PRM + n + n_out + 1 + 2 * n]
+    return off, counts, prm, norm_in, norm_out, stats
 UPDATE_CUTOFF = 0.001  # an RF is updated only where its weight exceeds this
 
 
@@ -150,7 +171,7 @@ def _trace_d(Fd, k, off, n, diag):
 
 
 @njit(cache=True, error_model="numpy")
-def update(F, counts, stats, off, x, y, norm_in, norm_out, prm, metric, ws, yp_out):
+def update(F, ints, reals, x, y, ws, yp_out):
     """One training point (x, y) for all outputs: RF updates, creation and pruning.
 
     Checks x and y before changing anything and returns ``ERR_X``/``ERR_Y`` if one is not
@@ -162,6 +183,8 @@ def update(F, counts, stats, off, x, y, norm_in, norm_out, prm, metric, ws, yp_o
         return ERR_X
     if not all_finite(y):
         return ERR_Y
+    off, counts, prm, norm_in, norm_out, stats = unbundle(ints, reals, n, y.shape[0])
+    metric = ws[N_WS : N_WS + 3]
     # model statistics of the raw inputs
     nd = stats[0]
     inv = 1.0 / (nd + 1.0)
@@ -259,33 +282,38 @@ def _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
 
 
 @njit(cache=True, error_model="numpy")
-def predict(F, counts, off, x, norm_in, norm_out, prm, cutoff, with_conf, ws, y_out, conf_out):
-    """Prediction of all outputs at ``x``; returns ``ERR_X`` if x is not finite, else 0."""
+def predict(F, ints, reals, x, with_conf, ws, out):
+    """Prediction of all outputs at ``x`` into ``out[0]``, confidence into ``out[1]``;
+    returns ``ERR_X`` if x is not finite, else 0."""
     n = x.shape[0]
     if not all_finite(x):
         return ERR_X
+    n_out = out.shape[1]
+    off, counts, prm, norm_in, norm_out, _ = unbundle(ints, reals, n, n_out)
+    cutoff = prm[PRM_CUTOFF]
     xn = _normalised(x, norm_in, ws)
     diag = prm[PRM_DIAG_ONLY] != 0.0
     kernel = int(prm[PRM_KERNEL])
-    for d in range(y_out.shape[0]):
+    for d in range(n_out):
         y, c = _predict_output(F[d], counts[0, d], off, n, xn, cutoff, diag, kernel, with_conf,
                                ws)
-        y_out[d] = y * norm_out[d]
-        conf_out[d] = c * norm_out[d]
+        out[0, d] = y * norm_out[d]
+        out[1, d] = c * norm_out[d]
     return 0
 
 
 @njit(cache=True, error_model="numpy")
-def predict_many(F, counts, off, X, norm_in, norm_out, prm, cutoff, with_conf, ws, Y, C):
-    """Row-wise :func:`predict` of ``X`` into ``Y`` and ``C``."""
+def predict_many(F, ints, reals, X, with_conf, ws, out):
+    """Row-wise :func:`predict` of ``X`` into ``out[t]`` (shape ``(N, 2, n_out)``)."""
     for t in range(X.shape[0]):
-        predict(F, counts, off, X[t], norm_in, norm_out, prm, cutoff, with_conf, ws, Y[t], C[t])
+        predict(F, ints, reals, X[t], with_conf, ws, out[t])
 
 
 @njit(cache=True, error_model="numpy")
-def max_weights(F, counts, off, x, norm_in, prm, ws, out):
+def max_weights(F, ints, reals, x, ws, out):
     """Largest activation (10) of each output's RFs at ``x``."""
     n = x.shape[0]
+    off, counts, prm, norm_in, _, _ = unbundle(ints, reals, n, out.shape[0])
     xn = _normalised(x, norm_in, ws)
     diag = prm[PRM_DIAG_ONLY] != 0.0
     kernel = int(prm[PRM_KERNEL])

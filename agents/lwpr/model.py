@@ -81,18 +81,17 @@ class LWPR:
         self.prior_jacobian = prior_jacobian
         self._has_prior = prior is not None or prior_jacobian is not None
         self._metric = metric_arrays(p.init_D, p.init_alpha, self.n_in, bool(p.diag_only))
-        self._norm_in = norm_vector("norm_in", p.norm_in, self.n_in)
-        self._norm_out = norm_vector("norm_out", p.norm_out, self.n_out)
-        self._prm = p.vector()
-        self._cutoff = float(p.cutoff)
+        norm_in = norm_vector("norm_in", p.norm_in, self.n_in)
+        norm_out = norm_vector("norm_out", p.norm_out, self.n_out)
         self._prior_weight = (2.0 * self.n_in + 1.0 if p.prior_weight is None
                               else float(p.prior_weight))
-        self._off = layout.offsets(self.n_in, bool(p.diag_only))
-        self._F = np.zeros((self.n_out, _INITIAL_CAPACITY, int(self._off[-1])))
-        self._counts = np.zeros((2, self.n_out), dtype=np.int64)
-        self._stats = np.zeros(1 + 2 * self.n_in)
-        self._ws = rf.workspace(self.n_in)
-        self._conf_scratch = np.empty(self.n_out)
+        off = layout.offsets(self.n_in, bool(p.diag_only))
+        self._F = np.zeros((self.n_out, _INITIAL_CAPACITY, int(off[-1])))
+        # bundled state of the kernels (layout in agents.lwpr.kernels), with named views
+        self._ints = np.concatenate([off, np.zeros(2 * self.n_out, dtype=np.int64)])
+        self._reals = np.concatenate([p.vector(), norm_in, norm_out, np.zeros(1 + 2 * self.n_in)])
+        self._ws = rf.workspace(self.n_in, self._metric)
+        self._bind_views()
 
     # ------------------------------------------------------------------ properties
     @property
@@ -131,8 +130,7 @@ class LWPR:
                 raise ValueError(f"y has a non-finite entry: {y!r}")
             self._apply_prior(x)
         yp = np.empty(self.n_out)
-        r = kernels.update(self._F, self._counts, self._stats, self._off, x, y, self._norm_in,
-                           self._norm_out, self._prm, self._metric, self._ws, yp)
+        r = kernels.update(self._F, self._ints, self._reals, x, y, self._ws, yp)
         if r < 0:
             which, v = ("x", x) if r == kernels.ERR_X else ("y", y)
             raise ValueError(f"{which} has a non-finite entry: {v!r}")
@@ -164,12 +162,10 @@ class LWPR:
         x = self._vector(x, self.n_in, "x")
         if create and self._has_prior:
             self._apply_prior(x)
-        y = np.empty(self.n_out)
-        conf = np.empty(self.n_out) if return_conf else self._conf_scratch
-        if kernels.predict(self._F, self._counts, self._off, x, self._norm_in, self._norm_out,
-                           self._prm, self._cutoff, return_conf, self._ws, y, conf) < 0:
+        out = np.empty((2, self.n_out))
+        if kernels.predict(self._F, self._ints, self._reals, x, return_conf, self._ws, out) < 0:
             raise ValueError(f"x has a non-finite entry: {x!r}")
-        return (y, conf) if return_conf else y
+        return (out[0], out[1]) if return_conf else out[0]
 
     @overload
     def predict_many(self, X: np.ndarray, return_conf: Literal[False] = ...,
@@ -188,16 +184,14 @@ class LWPR:
             raise ValueError(f"X has shape {X.shape}, expected (N, {self.n_in})")
         if not np.all(np.isfinite(X)):
             raise ValueError("X has a non-finite entry")
-        Y = np.empty((X.shape[0], self.n_out))
-        C = np.empty((X.shape[0], self.n_out))
+        out = np.empty((X.shape[0], 2, self.n_out))
         if create and self._has_prior:
             for t in range(X.shape[0]):
-                Y[t], C[t] = self.predict(X[t], return_conf=True)
+                out[t] = self.predict(X[t], return_conf=True)
         else:
-            kernels.predict_many(self._F, self._counts, self._off, X, self._norm_in,
-                                 self._norm_out, self._prm, self._cutoff, return_conf,
-                                 self._ws, Y, C)
-        return (Y, C) if return_conf else Y
+            kernels.predict_many(self._F, self._ints, self._reals, X, return_conf, self._ws, out)
+        Y = np.ascontiguousarray(out[:, 0])
+        return (Y, np.ascontiguousarray(out[:, 1])) if return_conf else Y
 
     # ------------------------------------------------------------------ persistence
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -233,11 +227,9 @@ class LWPR:
         """An independent deep copy (prior functions are shared)."""
         new = _copy.copy(self)
         new.params = _copy.deepcopy(self.params)
-        for name in ("_metric", "_norm_in", "_norm_out", "_prm", "_off", "_F", "_counts",
-                     "_stats"):
+        for name in ("_metric", "_F", "_ints", "_reals", "_ws"):
             setattr(new, name, getattr(self, name).copy())
-        new._ws = rf.workspace(self.n_in)
-        new._conf_scratch = np.empty(self.n_out)
+        new._bind_views()
         return new
 
     def __repr__(self) -> str:
@@ -250,6 +242,15 @@ class LWPR:
         if a.shape != (size,):
             raise ValueError(f"{name} has shape {a.shape}, expected ({size},)")
         return a
+
+    def _bind_views(self) -> None:
+        """Named views of the bundled kernel state."""
+        n_off, n_prm, n, m = kernels.N_OFF, rf.N_PRM, self.n_in, self.n_out
+        self._off = self._ints[:n_off]
+        self._counts = self._ints[n_off:].reshape(2, m)
+        self._norm_in = self._reals[n_prm : n_prm + n]
+        self._norm_out = self._reals[n_prm + n : n_prm + n + m]
+        self._stats = self._reals[n_prm + n + m :]
 
     def _grow(self) -> None:
         self._ensure_capacity(2 * self._F.shape[1])
@@ -265,8 +266,7 @@ class LWPR:
         if not np.all(np.isfinite(x)):
             raise ValueError(f"x has a non-finite entry: {x!r}")
         w_max = np.empty(self.n_out)
-        kernels.max_weights(self._F, self._counts, self._off, x, self._norm_in, self._prm,
-                            self._ws, w_max)
+        kernels.max_weights(self._F, self._ints, self._reals, x, self._ws, w_max)
         need = w_max <= self.params.w_gen
         if self.params.max_rfs is not None:
             need &= self._counts[0] < self.params.max_rfs
@@ -280,5 +280,5 @@ class LWPR:
             slopes = jac[d] * self._norm_in / self._norm_out[d]
             kernels.init_prior_rf(self._F[d], self._counts[0, d], self._off, self.n_in, xn,
                                   y0[d] / self._norm_out[d], slopes, self._prior_weight,
-                                  self._metric, self._prm)
+                                  self._metric, self._reals[: rf.N_PRM])
             self._counts[0, d] += 1

@@ -144,6 +144,7 @@ class LWPRParams:
         v[rf.PRM_KERNEL] = KERNELS[self.kernel.lower()]
         v[rf.PRM_MAX_RFS] = -1.0 if self.max_rfs is None else float(self.max_rfs)
         v[rf.PRM_PRUNE_LARGER] = float(self.prune == "larger")
+        v[rf.PRM_CUTOFF] = self.cutoff
         return v
 
     def to_json(self) -> str:

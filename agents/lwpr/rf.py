@@ -69,7 +69,8 @@ PRM_UPDATE_D = 11
 PRM_KERNEL = 12
 PRM_MAX_RFS = 13
 PRM_PRUNE_LARGER = 14
-N_PRM = 15
+PRM_CUTOFF = 15
+N_PRM = 16
 
 KERNEL_GAUSSIAN = 0
 KERNEL_BISQUARE = 1
@@ -461,6 +462,9 @@ def init_rf(F, k, off, n, xn, beta0, nreg, metric, prm):
         F[k, off[LAMBDA] + i] = prm[PRM_INIT_LAMBDA]
 
 
-def workspace(n: int) -> np.ndarray:
-    """Scratch vectors for the kernels, one row each (allocated once per model)."""
-    return np.zeros((N_WS, n * n))
+def workspace(n: int, metric: np.ndarray) -> np.ndarray:
+    """Scratch vectors for the kernels, one row each, followed by the three rows of the
+    initial ``metric`` (allocated once per model)."""
+    ws = np.zeros((N_WS + 3, n * n))
+    ws[N_WS:, : metric.shape[1]] = metric
+    return ws
