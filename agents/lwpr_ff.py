@@ -58,11 +58,15 @@ NORM_IN_DEFAULT = (0.5,) * 9
 #: about 10 V). ``init_D`` sets the width of a new receptive field, ``1 / sqrt(D)`` = 0.5
 #: normalised units (0.25 rad, rad/s or rad/s^2, a quarter to a half of each range), and
 #: ``w_gen`` how far apart new ones are made (a new RF where no RF is activated above 0.2):
-#: wide fields keep the RF count, and so the per-step cost, small.
+#: wide fields keep the RF count, and so the per-step cost, small. ``init_alpha`` 10, not the
+#: library's 50: with 50, an empty model updated every 1 ms (``init="none"``,
+#: ``update_every=1``) on the figure-8 at Tc = 2 s drives its distance metrics unstable and
+#: the arm into the elbow's joint limit within 0.4 s; with 10 it tracks.
 LWPR_DEFAULTS: dict[str, Any] = {
     "norm_in": list(NORM_IN_DEFAULT),
     "norm_out": 5.0,
     "init_D": 4.0,
+    "init_alpha": 10.0,
     "w_gen": 0.2,
 }
 
