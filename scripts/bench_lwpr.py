@@ -61,7 +61,8 @@ def main(argv: list[str] | None = None) -> None:
               f"{r.predictions_per_s:,.0f} predictions/s", flush=True)
 
     print(f"\nkernel load/compile before the first update: {warmup:.2f} s\n")
-    print("rates per second of CPU time (wall-clock rates in brackets)")
+    print("rates per second of CPU time, median over chunks of calls (wall-clock rates over "
+          "all calls in brackets)")
     print(f"{'case':<10} {'RFs/output':>14} {'updates/s':>20} {'predictions/s':>20} "
           f"{'pred+conf/s':>11} {'ref upd/s':>9} {'ref pred/s':>10} {'upd/ref':>7} {'pred/ref':>8}")
     for r in results:

@@ -5,6 +5,7 @@ Used by ``scripts/bench_lwpr.py``, ``scripts/lwpr_cross.py`` and the tests.
 
 from __future__ import annotations
 
+import itertools
 import json
 import time
 from dataclasses import dataclass
@@ -56,8 +57,9 @@ def nmse(Y: np.ndarray, Yp: np.ndarray) -> np.ndarray:
 
 @dataclass
 class SpeedResult:
-    """Rates of one speed run, per second of process CPU time (robust to other processes on a
-    shared machine) and per second of wall-clock time."""
+    """Rates of one speed run: per second of process CPU time, the median over chunks of calls
+    (robust to other processes on a shared machine), and per second of wall-clock time over
+    all calls."""
 
     name: str
     n_in: int
@@ -72,33 +74,44 @@ class SpeedResult:
     first_update_s: float
 
 
-def _rates(calls: int, run: Any) -> tuple[float, float]:
-    """(CPU, wall) calls per second of ``run()``."""
-    c0, w0 = time.process_time(), time.perf_counter()
-    run()
-    return calls / (time.process_time() - c0), calls / (time.perf_counter() - w0)
+def _rates(chunks: list[Any]) -> tuple[float, float]:
+    """Median CPU rate over ``chunks`` (pairs of a call count and a function making those
+    calls) and the wall-clock rate over all of them."""
+    cpu_rates = []
+    calls = 0
+    w0 = time.perf_counter()
+    for n, run in chunks:
+        c0 = time.process_time()
+        run()
+        cpu_rates.append(n / max(time.process_time() - c0, 1e-9))
+        calls += n
+    return float(np.median(cpu_rates)), calls / (time.perf_counter() - w0)
 
 
-def time_online(name: str, model: LWPR, X: np.ndarray, Y: np.ndarray,
-                Xq: np.ndarray) -> SpeedResult:
-    """Train ``model`` online on (X, Y), one ``update`` per row, then query each row of ``Xq``
-    with ``predict`` (and once more with confidence); rates per call."""
+def time_online(name: str, model: LWPR, X: np.ndarray, Y: np.ndarray, Xq: np.ndarray,
+                chunk: int = 500, passes: int = 5) -> SpeedResult:
+    """Train ``model`` online on (X, Y), one ``update`` per row (timed in chunks of ``chunk``
+    updates), then query every row of ``Xq`` with ``predict``, ``passes`` times, and once more
+    with confidence; rates per call."""
     t0 = time.perf_counter()
     model.update(X[0], Y[0])
     first = time.perf_counter() - t0
 
-    def train() -> None:
-        for t in range(1, X.shape[0]):
-            model.update(X[t], Y[t])
+    def train(lo: int, hi: int) -> Any:
+        def run() -> None:
+            for t in range(lo, hi):
+                model.update(X[t], Y[t])
+        return run
 
     def query(conf: bool) -> None:
         for x in Xq:
             model.predict(x, return_conf=conf)
 
-    upd, upd_wall = _rates(X.shape[0] - 1, train)
+    bounds = [*range(1, X.shape[0], chunk), X.shape[0]]
+    upd, upd_wall = _rates([(hi - lo, train(lo, hi)) for lo, hi in itertools.pairwise(bounds)])
     model.predict(Xq[0])
-    pred, pred_wall = _rates(Xq.shape[0], lambda: query(False))
-    pred_c, _ = _rates(Xq.shape[0], lambda: query(True))
+    pred, pred_wall = _rates([(Xq.shape[0], lambda: query(False))] * passes)
+    pred_c, _ = _rates([(Xq.shape[0], lambda: query(True))] * passes)
     return SpeedResult(name, model.n_in, model.n_out, X.shape[0], model.num_rfs, upd, pred,
                        pred_c, upd_wall, pred_wall, first)
 
