@@ -204,15 +204,28 @@ def test_missing_policy_is_refused_with_the_path(tmp_path: Path, untrained: Path
         make_agent("residual", _spec(), path=partial)
 
 
-def test_shipped_policy_beats_ff_on_a_held_out_seed() -> None:
-    spec = ControlSpec.from_env(gym.make(FIG8))
-    agent = make_agent("residual", spec)
+def test_default_path_is_the_shipped_residual_over_ff() -> None:
+    agent = make_agent("residual", _spec())
     assert agent.config == {"path": str(DEFAULT_POLICY)}
-    meta = json.loads((DEFAULT_POLICY / "train.json").read_text())
-    env_kwargs = {"Tc": meta["config"]["Tc"]}
+    assert agent.controller.base.name == "ff"
+
+
+@pytest.mark.parametrize("policy", ["residual_ff", "residual_pd"])
+def test_shipped_policy_beats_its_base_on_a_held_out_seed(policy: str) -> None:
+    path = DEFAULT_POLICY.parent / policy
+    meta = json.loads((path / "train.json").read_text())
+    config = meta["config"]
+    env_kwargs = {"Tc": config["Tc"]}
     seed = 123  # neither the training seed nor the eval seed
-    assert seed not in (meta["config"]["seed"], meta["config"]["eval_seed"])
-    residual = run_agent(agent, env_kwargs=env_kwargs, seed=seed, progress=False)
-    ff = run_agent(make_agent("ff", spec), env_kwargs=env_kwargs, seed=seed, progress=False)
-    assert residual.cycles[0].rms_joint_deg_avg < ff.cycles[0].rms_joint_deg_avg
-    assert residual.cycles[0].rms_task_mm_avg < ff.cycles[0].rms_task_mm_avg
+    assert seed not in (config["seed"], config["eval_seed"])
+    runs = {
+        name: run_agent(
+            build_agent(name, env_kwargs=env_kwargs, **opts),
+            env_kwargs=env_kwargs,
+            seed=seed,
+            progress=False,
+        ).cycles[0]
+        for name, opts in (("residual", {"path": path}), (config["base"], {}))
+    }
+    assert runs["residual"].rms_joint_deg_avg < runs[config["base"]].rms_joint_deg_avg
+    assert runs["residual"].rms_task_mm_avg < runs[config["base"]].rms_task_mm_avg
