@@ -200,3 +200,15 @@ def test_long_run_stays_finite_and_bounded() -> None:
 @pytest.mark.slow
 def test_million_updates_stay_finite_and_bounded() -> None:
     long_run(10, seed=6)
+
+
+def test_confidence_is_larger_away_from_the_data() -> None:
+    rng = np.random.default_rng(7)
+    X = rng.uniform(-1, 0, (3000, 2))  # data in one half of the square only
+    Y = np.sin(3 * X[:, :1]) + 0.05 * rng.standard_normal((3000, 1))
+    model = LWPR(2, 1, init_D=10.0, w_gen=0.2)
+    for x, y in zip(X, Y, strict=True):
+        model.update(x, y)
+    confs = [model.predict(np.array([v, v]), return_conf=True)[1][0]
+             for v in (-0.5, 0.1, 0.3)]
+    assert confs[0] < confs[1] < confs[2] < np.inf
