@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import os
 import pickle
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -52,6 +54,24 @@ def load_policy(path: str | os.PathLike[str]) -> tuple[Any, Any, dict[str, Any]]
     return model, normalizer, meta
 
 
+@contextmanager
+def one_torch_thread() -> Iterator[None]:
+    """Run torch on one thread inside the block, restoring the thread count after it.
+
+    A forward pass of the small policy takes microseconds on one thread but milliseconds when
+    torch spreads it over the cores of a busy machine (measured: a figure-8 cycle in 2.5 s
+    instead of 13 s on the 2 shared cores of the development machine).
+    """
+    import torch
+
+    previous = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(previous)
+
+
 @register_agent
 class ResidualAgent(Agent):
     """``u = u_base + α π(s)``: a saved residual policy (deterministic) over its base controller.
@@ -60,7 +80,8 @@ class ResidualAgent(Agent):
     keeps learning); the policy acts every ``frame_skip`` steps from :meth:`reset` and its
     residual is held in between, exactly as in :class:`agents.residual.env.ResidualEnv`. The
     policy's phase input counts steps since reset with the lead-in and cycle length it was
-    trained with, so run it on that trajectory timing (``train.json``: ``clock``).
+    trained with, so run it on that trajectory timing (``train.json``: ``clock``). Inference
+    runs torch on one thread (:func:`one_torch_thread`).
 
     :param path: directory of a saved policy (model.zip, vecnormalize.pkl, train.json); the
         shipped residual-over-FF policy by default.
@@ -97,7 +118,8 @@ class ResidualAgent(Agent):
         ctrl = self.controller
         if ctrl.policy_due:
             features = self.normalizer.normalize_obs(ctrl.features(obs))
-            action, _ = self.model.predict(features, deterministic=True)
+            with one_torch_thread():
+                action, _ = self.model.predict(features, deterministic=True)
             ctrl.hold(action)
         return ctrl.volts(obs)
 
