@@ -23,21 +23,14 @@ def main() -> None:
     parser.add_argument("--tensorboard-log", default=None, help="TensorBoard dir (off by default)")
     for field in fields(TrainConfig):
         default = field.default
-        if isinstance(default, tuple):
-            parser.add_argument(
-                f"--{field.name.replace('_', '-')}",
-                type=int,
-                nargs="+",
-                default=list(default),
-                help=f"default: {list(default)}",
-            )
-        else:
-            parser.add_argument(
-                f"--{field.name.replace('_', '-')}",
-                type=type(default),
-                default=default,
-                help=f"default: {default}",
-            )
+        many = isinstance(default, tuple)  # net_arch: one int per hidden layer
+        parser.add_argument(
+            f"--{field.name.replace('_', '-')}",
+            type=int if many else type(default),
+            nargs="+" if many else None,
+            default=list(default) if many else default,
+            help=f"default: {default}",
+        )
     args = vars(parser.parse_args())
     out, progress, tb = args.pop("out"), not args.pop("no_progress"), args.pop("tensorboard_log")
     args["net_arch"] = tuple(args["net_arch"])

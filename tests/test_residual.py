@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -171,6 +174,26 @@ def test_training_writes_loadable_artefacts(trained: Path) -> None:
     assert np.isfinite(result.cycles[0].rms_joint_deg_avg)
     assert np.abs(result.trace["volts"]).max() <= 32.0
     assert result.config["agent"] == {"name": "residual", "config": {"path": str(trained)}}
+
+
+def test_training_script_parses_the_config(tmp_path: Path) -> None:
+    repo = Path(__file__).resolve().parent.parent
+    args = ["--Tc", "4.0", "--timesteps", "20", "--eval-freq", "1000", "--net-arch", "16", "16"]
+    subprocess.run(
+        [
+            sys.executable,
+            str(repo / "scripts" / "train_residual.py"),
+            *args,
+            "--no-progress",
+            "--out",
+            str(tmp_path),
+        ],
+        check=True,
+        capture_output=True,
+        env={**os.environ, "PYTHONPATH": str(repo)},
+    )
+    config = json.loads((tmp_path / "train.json").read_text())["config"]
+    assert config["net_arch"] == [16, 16] and config["timesteps"] == 20 and config["Tc"] == 4.0
 
 
 def test_td3_trains_too(tmp_path: Path) -> None:
