@@ -130,7 +130,12 @@ def plan(settings: Settings) -> list[Job]:
         for init in INITS:
             options: dict[str, Any] = {"init": init}
             if init == "mb":
-                options.update(babble_points=settings.babble_points, babble_seed=seed)
+                options.update(
+                    babble_points=settings.babble_points,
+                    babble_seed=seed,
+                    babble_env=settings.env_id,
+                    babble_env_kwargs=settings.env_kwargs,
+                )
             trace = (first, last) if traced else ()
             jobs.append(Job(f"lwpr-{init}", "lwpr-ff", options, settings.cycles, seed, None, trace))
         schedule = {settings.payload_cycle: settings.payload_kg}
