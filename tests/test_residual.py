@@ -227,6 +227,16 @@ def test_missing_policy_is_refused_with_the_path(tmp_path: Path, untrained: Path
         make_agent("residual", _spec(), path=partial)
 
 
+def test_policy_trained_on_other_features_is_refused(tmp_path: Path, untrained: Path) -> None:
+    other = tmp_path / "other"
+    shutil.copytree(untrained, other)
+    meta = json.loads((other / "train.json").read_text())
+    meta["feature_scales"]["qdd_d"] = 10.0
+    (other / "train.json").write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match="feature"):
+        make_agent("residual", _spec(), path=other)
+
+
 def test_default_path_is_the_shipped_residual_over_ff() -> None:
     agent = make_agent("residual", _spec())
     assert agent.config == {"path": str(DEFAULT_POLICY)}

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from agents.base import Agent, ControlSpec, Obs, Volts, register_agent
-from agents.residual.env import ResidualController
+from agents.residual.env import FEATURE_SCALES, ResidualController
 
 #: The shipped policy: SAC residual over FF on the figure-8 (Tc = 8 s); see its train.json.
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "policies" / "residual_ff"
@@ -98,6 +98,11 @@ class ResidualAgent(Agent):
             raise ValueError(
                 f"the policy in {str(self.path)!r} was trained at dt={clock['dt']} s, "
                 f"this controller runs at dt={spec.dt} s"
+            )
+        if meta["feature_scales"] != FEATURE_SCALES:
+            raise ValueError(
+                f"the policy in {str(self.path)!r} was trained on features scaled by "
+                f"{meta['feature_scales']}, this code scales them by {FEATURE_SCALES}"
             )
         cfg = meta["config"]
         self.controller = ResidualController(

@@ -29,12 +29,12 @@ ALPHA_DEFAULT = 3.0
 FRAME_SKIP_DEFAULT = 10
 #: Fixed scales of the policy observation (divisors), per part of :data:`FEATURE_LAYOUT`.
 FEATURE_SCALES = {
-    "q": 1.0,  # rad
-    "qd": 1.0,  # rad/s
-    "e": np.deg2rad(1.0),  # rad: the tracking error in degrees, the reward's unit
+    "q": 1.0,  # rad (the figure-8 spans -0.2..1.7 rad)
+    "qd": 1.0,  # rad/s (the figure-8 at Tc = 8 s: up to 0.48 rad/s)
+    "e": float(np.deg2rad(1.0)),  # rad: the tracking error in degrees, the reward's unit
     "q_d": 1.0,  # rad
     "qd_d": 1.0,  # rad/s
-    "qdd_d": 10.0,  # rad/s^2: the figure-8 at Tc = 8 s asks for a few rad/s^2
+    "qdd_d": 1.0,  # rad/s^2 (the figure-8 at Tc = 8 s asks for up to 0.54 rad/s^2)
 }
 #: Scaled features are clipped to +-FEATURE_BOUND (a 100 deg error, 100 rad/s: far outside any
 #: episode the env's safety checks let run), which gives the observation space finite bounds.
@@ -157,7 +157,7 @@ class ResidualEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     | 6-8   | e     | tracking error ``q_d - q``                   | 1 deg     |
     | 9-11  | q_d   | desired joint angles                         | 1 rad     |
     | 12-14 | qd_d  | desired joint velocities                     | 1 rad/s   |
-    | 15-17 | qdd_d | desired joint accelerations                  | 10 rad/s^2 |
+    | 15-17 | qdd_d | desired joint accelerations                  | 1 rad/s^2 |
     | 18-19 | phase | sin, cos of ``2 pi (k - n_lead) / n_cycle``  | 1         |
 
     ## Reward

@@ -35,7 +35,7 @@ from agents.residual.agent import (
     NORMALIZER_FILE,
     algo_class,
 )
-from agents.residual.env import ALPHA_DEFAULT, FRAME_SKIP_DEFAULT, ResidualEnv
+from agents.residual.env import ALPHA_DEFAULT, FEATURE_SCALES, FRAME_SKIP_DEFAULT, ResidualEnv
 
 
 @dataclass(frozen=True)
@@ -199,7 +199,8 @@ def train_residual(
 
     ``out`` gets ``model.zip`` and ``vecnormalize.pkl`` of the best evaluation (the zero
     residual, i.e. the base, if training never beats it) and ``train.json``: the
-    configuration, the reference clock, steps, wall time, the eval curve and the best point.
+    configuration, the reference clock, the feature scales, steps, wall time, the eval curve
+    and the best point.
 
     :param config: what to train.
     :param out: output directory (created).
@@ -247,6 +248,7 @@ def train_residual(
     meta = {
         "config": asdict(config),
         "clock": {"dt": reference.dt, "n_lead": reference.n_lead, "n_cycle": reference.n_cycle},
+        "feature_scales": FEATURE_SCALES,
         "steps": int(model.num_timesteps),
         "wall_time_s": wall,
         "eval_curve": curve.curve,
