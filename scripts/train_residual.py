@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import fields
+from typing import Any
 
 from agents.residual.train import TrainConfig, train_residual
 
@@ -23,14 +24,13 @@ def main() -> None:
     parser.add_argument("--tensorboard-log", default=None, help="TensorBoard dir (off by default)")
     for field in fields(TrainConfig):
         default = field.default
-        many = isinstance(default, tuple)  # net_arch: one int per hidden layer
-        parser.add_argument(
-            f"--{field.name.replace('_', '-')}",
-            type=int if many else type(default),
-            nargs="+" if many else None,
-            default=list(default) if many else default,
-            help=f"default: {default}",
-        )
+        if isinstance(default, bool):
+            kind: dict[str, Any] = {"action": argparse.BooleanOptionalAction, "default": default}
+        elif isinstance(default, tuple):  # net_arch: one int per hidden layer
+            kind = {"type": int, "nargs": "+", "default": list(default)}
+        else:
+            kind = {"type": type(default), "default": default}
+        parser.add_argument(f"--{field.name.replace('_', '-')}", help=f"default: {default}", **kind)
     args = vars(parser.parse_args())
     out, progress, tb = args.pop("out"), not args.pop("no_progress"), args.pop("tensorboard_log")
     args["net_arch"] = tuple(args["net_arch"])

@@ -62,12 +62,13 @@ def untrained(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 # ------------------------------------------------------------------ env
-def test_env_passes_gymnasium_and_sb3_checkers_without_warnings() -> None:
+@pytest.mark.parametrize("reference_only", [False, True])
+def test_env_passes_gymnasium_and_sb3_checkers_without_warnings(reference_only: bool) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         # the render check would need a registered spec; rendering is the inner env's own
-        gym_check_env(_residual_env(), skip_render_check=True)
-        sb3_check_env(_residual_env())
+        gym_check_env(_residual_env(reference_only=reference_only), skip_render_check=True)
+        sb3_check_env(_residual_env(reference_only=reference_only))
 
 
 def test_documented_defaults() -> None:
@@ -130,6 +131,16 @@ def test_observation_is_scaled_and_carries_the_phase() -> None:
     lead, cycle = 1000, int(TC * 1000)
     phase = 2 * np.pi * -lead / cycle
     np.testing.assert_allclose(obs[18:20], [np.sin(phase), np.cos(phase)], atol=1e-6)
+
+
+def test_reference_only_observation_leaves_out_the_measured_state() -> None:
+    full, reference_only = _residual_env(), _residual_env(reference_only=True)
+    assert reference_only.observation_space.shape == (11,)
+    for env in (full, reference_only):
+        env.reset(seed=0)
+    action = np.full(3, 0.3, np.float32)
+    obs_full, obs_ref = full.step(action)[0], reference_only.step(action)[0]
+    np.testing.assert_array_equal(obs_ref, obs_full[9:])
 
 
 @pytest.mark.parametrize("alpha", [0.0, -1.0, np.nan, [1.0, 2.0]])
@@ -243,7 +254,7 @@ def test_default_path_is_the_shipped_residual_over_ff() -> None:
     assert agent.controller.base.name == "ff"
 
 
-@pytest.mark.parametrize("policy", ["residual_ff", "residual_pd"])
+@pytest.mark.parametrize("policy", ["residual_ff", "residual_pd", "residual_ff_reference"])
 def test_shipped_policy_beats_its_base_on_a_held_out_seed(policy: str) -> None:
     path = DEFAULT_POLICY.parent / policy
     meta = json.loads((path / "train.json").read_text())

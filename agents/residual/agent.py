@@ -106,7 +106,13 @@ class ResidualAgent(Agent):
             )
         cfg = meta["config"]
         self.controller = ResidualController(
-            spec, cfg["base"], cfg["alpha"], cfg["frame_skip"], clock["n_lead"], clock["n_cycle"]
+            spec,
+            cfg["base"],
+            cfg["alpha"],
+            cfg["frame_skip"],
+            clock["n_lead"],
+            clock["n_cycle"],
+            cfg["reference_only"],
         )
 
     @property

@@ -27,7 +27,7 @@ ALPHA_DEFAULT = 3.0
 #: 1 ms steps per policy action: the policy runs at 100 Hz, twenty times the closed loop's
 #: 4-5 Hz bandwidth, and an 8 s figure-8 cycle is 800 policy steps.
 FRAME_SKIP_DEFAULT = 10
-#: Fixed scales of the policy observation (divisors), per part of :data:`FEATURE_LAYOUT`.
+#: Fixed scales of the policy observation (divisors), per part, in the observation's order.
 FEATURE_SCALES = {
     "q": 1.0,  # rad (the figure-8 spans -0.2..1.7 rad)
     "qd": 1.0,  # rad/s (the figure-8 at Tc = 8 s: up to 0.48 rad/s)
@@ -39,17 +39,8 @@ FEATURE_SCALES = {
 #: Scaled features are clipped to +-FEATURE_BOUND (a 100 deg error, 100 rad/s: far outside any
 #: episode the env's safety checks let run), which gives the observation space finite bounds.
 FEATURE_BOUND = 100.0
-#: Policy observation layout: name -> slice (the last two are sin and cos of the cycle phase).
-FEATURE_LAYOUT = {
-    "q": slice(0, 3),
-    "qd": slice(3, 6),
-    "e": slice(6, 9),
-    "q_d": slice(9, 12),
-    "qd_d": slice(12, 15),
-    "qdd_d": slice(15, 18),
-    "phase": slice(18, 20),
-}
-N_FEATURES = 20
+#: The parts of the measured state; a ``reference_only`` policy does not see them.
+STATE_PARTS = ("q", "qd", "e")
 
 
 def _check_alpha(alpha: ArrayLike, n: int) -> NDArray[np.float64]:
@@ -75,6 +66,8 @@ class ResidualController:
     :param frame_skip: 1 ms steps per policy action.
     :param n_lead: steps of the reference's lead-in before cycle 0.
     :param n_cycle: steps of one cycle of the reference.
+    :param reference_only: the policy sees only the reference and the phase, not the measured
+        state, so it can learn a feedforward correction but no feedback.
     """
 
     def __init__(
@@ -85,6 +78,7 @@ class ResidualController:
         frame_skip: int,
         n_lead: int,
         n_cycle: int,
+        reference_only: bool,
     ) -> None:
         if not (isinstance(frame_skip, (int, np.integer)) and frame_skip >= 1):
             raise ValueError(f"frame_skip={frame_skip!r} must be an int >= 1")
@@ -94,9 +88,15 @@ class ResidualController:
         self.alpha = _check_alpha(alpha, spec.n_joints)
         self.frame_skip = int(frame_skip)
         self.n_lead, self.n_cycle = int(n_lead), int(n_cycle)
+        self.parts = tuple(p for p in FEATURE_SCALES if not (reference_only and p in STATE_PARTS))
         self.k = 0
         self.v_base: Volts = np.zeros(spec.n_joints, dtype=np.float32)
         self.v_residual = np.zeros(spec.n_joints)
+
+    @property
+    def n_features(self) -> int:
+        """Length of the policy observation: 3 per part plus sin and cos of the phase."""
+        return 3 * len(self.parts) + 2
 
     @property
     def policy_due(self) -> bool:
@@ -110,10 +110,10 @@ class ResidualController:
         self.v_residual = np.zeros_like(self.alpha)
 
     def features(self, obs: Obs) -> NDArray[np.float32]:
-        """The policy's observation now: scaled q, qd, error, q_d, qd_d, qdd_d and the phase."""
+        """The policy's observation now: its scaled parts and sin, cos of the phase."""
         parts = split_obs(obs)
         parts["e"] = parts["q_d"] - parts["q"]
-        scaled = [parts[name] / FEATURE_SCALES[name] for name in FEATURE_SCALES]
+        scaled = [parts[name] / FEATURE_SCALES[name] for name in self.parts]
         phase = 2.0 * np.pi * (self.k - self.n_lead) / self.n_cycle
         out = np.concatenate([*scaled, [np.sin(phase), np.cos(phase)]])
         return np.clip(out, -FEATURE_BOUND, FEATURE_BOUND).astype(np.float32)
@@ -147,8 +147,9 @@ class ResidualEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ``clip(u_base + alpha * a, -V_max, V_max)``.
 
     ## Observation space
-    ``Box(-100, 100, (20,), float32)``; :data:`FEATURE_LAYOUT` names the parts, each divided by
-    its :data:`FEATURE_SCALES` entry and clipped to +-:data:`FEATURE_BOUND`:
+    ``Box(-100, 100, (20,), float32)``, each part divided by its :data:`FEATURE_SCALES` entry
+    and clipped to +-:data:`FEATURE_BOUND`; with ``reference_only`` the measured parts (rows
+    0-8) are left out: ``(11,)``.
 
     | index | name  | meaning                                      | scale     |
     |-------|-------|----------------------------------------------|-----------|
@@ -175,6 +176,7 @@ class ResidualEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     :param base: name of the base agent, e.g. ``"ff"`` or ``"pd"``.
     :param alpha: residual scale (V), one or one per joint.
     :param frame_skip: 1 ms steps per policy action.
+    :param reference_only: observe only the reference and the phase (a feedforward residual).
     """
 
     def __init__(
@@ -183,6 +185,7 @@ class ResidualEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         base: str = "ff",
         alpha: ArrayLike = ALPHA_DEFAULT,
         frame_skip: int = FRAME_SKIP_DEFAULT,
+        reference_only: bool = False,
     ) -> None:
         inner = env.unwrapped
         if getattr(inner, "frame_skip", 1) != 1:
@@ -192,14 +195,20 @@ class ResidualEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         spec = ControlSpec.from_env(env)
         self.env = env
         self.controller = ResidualController(
-            spec, base, alpha, frame_skip, inner.reference.n_lead, inner.reference.n_cycle
+            spec,
+            base,
+            alpha,
+            frame_skip,
+            inner.reference.n_lead,
+            inner.reference.n_cycle,
+            reference_only,
         )
         self.action_space = spaces.Box(-1.0, 1.0, (spec.n_joints,), dtype=np.float32)
         self.observation_space = spaces.Box(
-            -FEATURE_BOUND, FEATURE_BOUND, (N_FEATURES,), dtype=np.float32
+            -FEATURE_BOUND, FEATURE_BOUND, (self.controller.n_features,), dtype=np.float32
         )
-        self.observation_space.low[FEATURE_LAYOUT["phase"]] = -1.0
-        self.observation_space.high[FEATURE_LAYOUT["phase"]] = 1.0
+        self.observation_space.low[-2:] = -1.0  # sin, cos of the phase
+        self.observation_space.high[-2:] = 1.0
         self.render_mode = env.render_mode
         self.metadata = {
             "render_modes": list(env.metadata.get("render_modes", [])),

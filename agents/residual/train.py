@@ -48,6 +48,7 @@ class TrainConfig:
     :param seed: seed of the training env, the networks and the exploration.
     :param alpha: residual scale (V).
     :param frame_skip: 1 ms steps per policy action.
+    :param reference_only: the policy sees only the reference and the phase (no feedback).
     :param env_id: the volts env, e.g. ``"crs_gym/A460Figure8-v0"``.
     :param Tc: period of one cycle of the reference (s).
     :param n_cycles: cycles per training episode.
@@ -73,6 +74,7 @@ class TrainConfig:
     seed: int = 0
     alpha: float = ALPHA_DEFAULT
     frame_skip: int = FRAME_SKIP_DEFAULT
+    reference_only: bool = False
     env_id: str = "crs_gym/A460Figure8-v0"
     Tc: float = 8.0
     n_cycles: int = 1
@@ -111,7 +113,9 @@ class TrainConfig:
             frame_skip=1,
             normalize_action=False,
         )
-        env = Monitor(ResidualEnv(inner, self.base, self.alpha, self.frame_skip))
+        env = Monitor(
+            ResidualEnv(inner, self.base, self.alpha, self.frame_skip, self.reference_only)
+        )
         env.reset(seed=seed)
         return env
 
