@@ -21,7 +21,10 @@ KD_DEFAULT = 4.0
 
 
 def _gains(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
-    arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
+    try:
+        arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
+    except (TypeError, ValueError):
+        arr = np.full(n, np.nan)  # reported below with the offending value
     if not np.all(np.isfinite(arr)) or np.any(arr < 0):
         raise ValueError(f"{name}={value!r} must be finite gains >= 0, one or {n} values")
     return arr

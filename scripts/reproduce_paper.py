@@ -60,6 +60,9 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except RuntimeError as err:
+        print(f"error: {err}\nthe finished runs are in {out / 'runs'}/", file=sys.stderr)
+        return 1
     print(claims_table(checked).markdown())
     print(f"results in {out}/ (summary: {out / 'summary.md'})")
     return 0

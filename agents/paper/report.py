@@ -321,24 +321,27 @@ def comparison_table(series: dict[str, Series], residual_training: dict[str, Any
                 cost,
             ]
         )
-    for base in ("pd", "ff"):
-        label = f"residual-{base}"
-        if label in series:
-            s = series[label]
-            info = residual_training.get(base, {})
-            cost = (
-                f"SAC, {info['timesteps']:,} steps, {info['wall_time_s'] / 60:.0f} min offline"
-                if "timesteps" in info
-                else "offline RL"
-            )
-            rows.append(
-                [
-                    f"residual over {base.upper()}",
-                    pm(s.joint_avg.mean(axis=1), 3),
-                    pm(s.task_avg.mean(axis=1)),
-                    cost,
-                ]
-            )
+    for label, info in residual_training.items():
+        if label not in series:
+            continue
+        s = series[label]
+        config = info.get("config", {})
+        base = str(config.get("base", "?")).upper()
+        what = " (reference only)" if config.get("reference_only") else ""
+        cost = (
+            f"{str(config.get('algo', 'rl')).upper()}, {info['steps']:,} steps, "
+            f"{info['wall_time_s'] / 60:.0f} min offline"
+            if "steps" in info and "wall_time_s" in info
+            else "offline RL"
+        )
+        rows.append(
+            [
+                f"residual over {base}{what}",
+                pm(s.joint_avg.mean(axis=1), 3),
+                pm(s.task_avg.mean(axis=1)),
+                cost,
+            ]
+        )
     return Table(["controller", "joint RMS avg (deg)", "task RMS avg (mm)", "learning cost"], rows)
 
 

@@ -17,18 +17,16 @@ from typing import Any
 import numpy as np
 
 from agents.paper import figures, report
-from agents.paper.runs import POLICY_DIR, JobResult, Settings, plan, run_jobs
+from agents.paper.runs import JobResult, Settings, plan, residual_policies, run_jobs
 
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
 
 
 def _residual_training() -> dict[str, Any]:
-    out = {}
-    for base in ("pd", "ff"):
-        meta = POLICY_DIR / f"residual_{base}" / "train.json"
-        if meta.exists():
-            out[base] = json.loads(meta.read_text())
-    return out
+    return {
+        label: json.loads((path / "train.json").read_text())
+        for label, path in residual_policies().items()
+    }
 
 
 def _save_run(result: JobResult, out: Path) -> None:

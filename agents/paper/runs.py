@@ -100,17 +100,20 @@ class JobResult:
     trace: dict[str, NDArray[Any]] | None
 
 
+def residual_policies() -> dict[str, Path]:
+    """The shipped residual policies by run label, e.g. ``{"residual-ff": .../residual_ff}``."""
+    return {
+        path.name.replace("_", "-"): path
+        for path in sorted(POLICY_DIR.glob("residual_*"))
+        if (path / "train.json").exists()
+    }
+
+
 def _residual_jobs(settings: Settings, seed: int) -> list[Job]:
-    jobs = []
-    for base in ("ff", "pd"):
-        path = POLICY_DIR / f"residual_{base}"
-        if path.is_dir():
-            jobs.append(
-                Job(
-                    f"residual-{base}", "residual", {"path": str(path)}, settings.fixed_cycles, seed
-                )
-            )
-    return jobs
+    return [
+        Job(label, "residual", {"path": str(path)}, settings.fixed_cycles, seed)
+        for label, path in residual_policies().items()
+    ]
 
 
 def plan(settings: Settings) -> list[Job]:
@@ -176,32 +179,44 @@ def run_jobs(
 ) -> list[JobResult]:
     """Run ``jobs`` in ``workers`` processes (1: in this process), with a progress bar.
 
+    A job that fails does not stop the others; once all have ended, the failures are raised
+    together, after ``on_done`` has seen every result that did arrive.
+
     :param on_done: called with each result as it arrives (e.g. to save it at once).
+    :raises RuntimeError: naming the jobs that failed and why.
     """
     if not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers={workers!r} must be an int >= 1")
     results: list[JobResult | None] = [None] * len(jobs)
+    failures: list[str] = []
     bar = tqdm(total=len(jobs), desc="runs", unit="run")
     start = time.perf_counter()
 
-    def done(index: int, result: JobResult) -> None:
-        results[index] = result
-        bar.set_postfix_str(f"{result.job.label} seed {result.job.seed}")
+    def done(index: int, outcome: Callable[[], JobResult]) -> None:
+        job = jobs[index]
+        try:
+            results[index] = outcome()
+        except Exception as err:  # a failed run is reported, not allowed to sink the others
+            failures.append(f"{job.label} seed {job.seed}: {type(err).__name__}: {err}")
+        else:
+            if on_done is not None:
+                on_done(results[index])
+        bar.set_postfix_str(f"{job.label} seed {job.seed}")
         bar.update()
-        if on_done is not None:
-            on_done(result)
 
     try:
         if workers == 1:
             for index, job in enumerate(jobs):
-                done(index, run_job(job, settings))
+                done(index, lambda job=job: run_job(job, settings))
         else:
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
                 futures = {pool.submit(run_job, job, settings): i for i, job in enumerate(jobs)}
                 for future in as_completed(futures):
-                    done(futures[future], future.result())
+                    done(futures[future], future.result)
     finally:
         bar.close()
     bar.write(f"{len(jobs)} runs in {time.perf_counter() - start:.0f} s")
+    if failures:
+        raise RuntimeError(f"{len(failures)} of {len(jobs)} runs failed:\n" + "\n".join(failures))
     return [r for r in results if r is not None]
