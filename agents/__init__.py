@@ -1,11 +1,19 @@
 """Controllers for the CRS A460 gym behind one interface (:class:`agents.base.Agent`).
 
 ``make_agent(name, spec, **options)`` builds any registered controller; :func:`agent_names`
-lists them.
+lists them. The names are resolved on first use, so ``import agents.lwpr`` (a regression
+library with no knowledge of robots) does not load PyBullet or the controllers.
 """
 
-import agents.residual  # noqa: F401  (registers "residual")
-from agents import ct, ff, lwpr_ff, pd  # noqa: F401  (registers the agents)
-from agents.base import Agent, ControlSpec, agent_names, make_agent
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __all__ = ["Agent", "ControlSpec", "agent_names", "make_agent"]
+
+
+def __getattr__(name: str) -> Any:
+    if name in __all__:
+        return getattr(importlib.import_module("agents.base"), name)
+    raise AttributeError(f"module 'agents' has no attribute {name!r}")

@@ -14,6 +14,7 @@ state for evaluation only: the interface does not hand it over. The loop is::
 
 from __future__ import annotations
 
+import importlib
 import inspect
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -97,6 +98,13 @@ class Agent(ABC):
 
 
 _REGISTRY: dict[str, type[Agent]] = {}
+#: Modules whose import registers the built-in agents (loaded on the first registry lookup).
+BUILTIN_AGENT_MODULES = ("agents.pd", "agents.ff", "agents.ct", "agents.lwpr_ff", "agents.residual")
+
+
+def _load_builtin_agents() -> None:
+    for module in BUILTIN_AGENT_MODULES:
+        importlib.import_module(module)
 
 
 def register_agent(cls: type[Agent]) -> type[Agent]:
@@ -109,6 +117,7 @@ def register_agent(cls: type[Agent]) -> type[Agent]:
 
 def agent_names() -> list[str]:
     """Names :func:`make_agent` accepts."""
+    _load_builtin_agents()
     return sorted(_REGISTRY)
 
 
@@ -117,6 +126,7 @@ def make_agent(name: str, spec: ControlSpec, **options: Any) -> Agent:
 
     :raises ValueError: for an unknown name or option, listing the valid ones.
     """
+    _load_builtin_agents()
     if name not in _REGISTRY:
         raise ValueError(f"unknown agent {name!r}; valid agents: {agent_names()}")
     cls = _REGISTRY[name]

@@ -1,22 +1,27 @@
-"""Speed benchmarks: ``python scripts/benchmark.py [env] [--steps N] [--out FILE]``.
+"""Speed benchmarks: ``python scripts/benchmark.py {env,lwpr,agents,all} [options]``.
 
-Prints a table and writes JSON. The env is timed against the bare PyBullet loop on the same
-URDF in the same process (see :mod:`crs_gym.benchmark`); report the ratio, not raw seconds,
-on a shared machine.
+``env`` times ``gym.make(...).step`` against the bare PyBullet loop on the same URDF in the
+same process (:mod:`crs_gym.benchmark`; report the ratio, not raw seconds, on a shared
+machine); ``lwpr`` runs ``scripts/bench_lwpr.py`` (the LWPR library against the reference C
+library's rates); ``agents`` runs ``scripts/bench_agents.py`` (each controller's time per
+1 ms step beside the env's); ``all`` runs the three with their defaults. Each prints a table
+and writes JSON under ``results/``; options after the name go to that benchmark.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import crs_gym
 from crs_gym.benchmark import benchmark_env
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def env_main(argv: list[str] | None = None) -> int:
+    """The env-vs-raw-PyBullet benchmark."""
+    parser = argparse.ArgumentParser(prog="benchmark.py env", description="env step rate")
     parser.add_argument("--env", default=crs_gym.ENV_IDS[0], choices=crs_gym.ENV_IDS)
     parser.add_argument("--steps", type=int, default=5000, help="steps per round (default 5000)")
     parser.add_argument("--rounds", type=int, default=5, help="rounds, best kept (default 5)")
@@ -34,6 +39,25 @@ def main(argv: list[str] | None = None) -> int:
     args.out.write_text(json.dumps({"env_id": args.env, **result}, indent=2) + "\n")
     print(f"wrote {args.out}")
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Dispatch to the benchmark named first."""
+    import bench_agents
+    import bench_lwpr
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    benches = {"env": env_main, "lwpr": bench_lwpr.main, "agents": bench_agents.main}
+    what = argv.pop(0) if argv and not argv[0].startswith("-") else "env"
+    if what == "all":
+        for name, bench in benches.items():
+            print(f"== {name}")
+            bench([])
+        return 0
+    if what not in benches:
+        print(f"error: unknown benchmark {what!r}; valid: {[*benches, 'all']}", file=sys.stderr)
+        return 2
+    return benches[what](argv) or 0
 
 
 if __name__ == "__main__":

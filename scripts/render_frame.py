@@ -29,7 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     agent = make_agent("ff", ControlSpec.from_env(env))
     obs, _ = env.reset(seed=0)
     agent.reset(obs)
-    for _ in range(int(round(args.seconds / env.unwrapped.dt))):
+    for _ in range(round(args.seconds / env.unwrapped.dt)):
         obs, *_ = env.step(agent.act(obs))
     frame = env.render()
     args.out.parent.mkdir(parents=True, exist_ok=True)

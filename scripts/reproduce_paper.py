@@ -37,6 +37,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes")
     p.add_argument("--out", type=Path, help="output folder (results/ or results/quick/)")
     p.add_argument("--readme", type=Path, help="also write the summary into this README")
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="reuse the runs already saved in OUT/runs for the same jobs (an interrupted run)",
+    )
     args = p.parse_args(argv)
     size = dict(QUICK if args.quick else FULL)
     for key in size:
@@ -56,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         command = "python scripts/reproduce_paper.py " + shlex.join(
             argv if argv is not None else sys.argv[1:]
         )
-        checked = reproduce(settings, out, args.workers, command.strip(), args.readme)
+        checked = reproduce(settings, out, args.workers, command.strip(), args.readme, args.resume)
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

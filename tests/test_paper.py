@@ -111,6 +111,12 @@ def test_a_small_reproduction_writes_every_result(tmp_path) -> None:
     text = readme.read_text()
     assert "OLD-BODY-7" not in text and "Table 1" in text and "out/fig2_lwpr_init.png" in text
     assert text.endswith("end\n")
+    # an interrupted or repeated reproduction reuses what was saved and gives the same tables
+    table2 = (out / "table2.md").read_text()
+    (out / "table2.md").unlink()
+    reproduce(settings, out, workers=1, resume=True)
+    assert (out / "table2.md").read_text() == table2
+    assert f"({len(runs)} runs reused" in (out / "summary.md").read_text()
 
 
 def test_update_readme_needs_its_markers(tmp_path) -> None:

@@ -40,13 +40,33 @@ def smooth_map_9_3(X: np.ndarray) -> np.ndarray:
     h3 = 0.2 * s23 + 0.3 * s3
     g123 = np.cos(a1 + a2 + a3)
     g12 = np.cos(a1 + a2)
-    y1 = (m11 * c1 + m12 * c2 + m13 * c3 - h12 * (2 * b1 * b2 + b2**2)
-          - h3 * (2 * b1 * b3 + 2 * b2 * b3 + b3**2)
-          + 9.81 * (1.5 * np.cos(a1) + 0.6 * g12 + 0.2 * g123) + 0.1 * b1)
-    y2 = (m12 * c1 + m22 * c2 + m23 * c3 + h12 * b1**2 - 0.3 * s3 * (2 * (b1 + b2) * b3 + b3**2)
-          + 9.81 * (0.6 * g12 + 0.2 * g123) + 0.1 * b2)
-    y3 = (m13 * c1 + m23 * c2 + m33 * c3 + h3 * b1**2 + 0.3 * s3 * (b1 + b2) ** 2
-          + 9.81 * 0.2 * g123 + 0.1 * b3)
+    y1 = (
+        m11 * c1
+        + m12 * c2
+        + m13 * c3
+        - h12 * (2 * b1 * b2 + b2**2)
+        - h3 * (2 * b1 * b3 + 2 * b2 * b3 + b3**2)
+        + 9.81 * (1.5 * np.cos(a1) + 0.6 * g12 + 0.2 * g123)
+        + 0.1 * b1
+    )
+    y2 = (
+        m12 * c1
+        + m22 * c2
+        + m23 * c3
+        + h12 * b1**2
+        - 0.3 * s3 * (2 * (b1 + b2) * b3 + b3**2)
+        + 9.81 * (0.6 * g12 + 0.2 * g123)
+        + 0.1 * b2
+    )
+    y3 = (
+        m13 * c1
+        + m23 * c2
+        + m33 * c3
+        + h3 * b1**2
+        + 0.3 * s3 * (b1 + b2) ** 2
+        + 9.81 * 0.2 * g123
+        + 0.1 * b3
+    )
     return np.stack([y1, y2, y3], axis=1)
 
 
@@ -88,8 +108,15 @@ def _rates(chunks: list[Any]) -> tuple[float, float]:
     return float(np.median(cpu_rates)), calls / (time.perf_counter() - w0)
 
 
-def time_online(name: str, model: LWPR, X: np.ndarray, Y: np.ndarray, Xq: np.ndarray,
-                chunk: int = 500, passes: int = 5) -> SpeedResult:
+def time_online(
+    name: str,
+    model: LWPR,
+    X: np.ndarray,
+    Y: np.ndarray,
+    Xq: np.ndarray,
+    chunk: int = 500,
+    passes: int = 5,
+) -> SpeedResult:
     """Train ``model`` online on (X, Y), one ``update`` per row (timed in chunks of ``chunk``
     updates), then query every row of ``Xq`` with ``predict``, ``passes`` times, and once more
     with confidence; rates per call."""
@@ -101,6 +128,7 @@ def time_online(name: str, model: LWPR, X: np.ndarray, Y: np.ndarray, Xq: np.nda
         def run() -> None:
             for t in range(lo, hi):
                 model.update(X[t], Y[t])
+
         return run
 
     def query(conf: bool) -> None:
@@ -112,8 +140,19 @@ def time_online(name: str, model: LWPR, X: np.ndarray, Y: np.ndarray, Xq: np.nda
     model.predict(Xq[0])
     pred, pred_wall = _rates([(Xq.shape[0], lambda: query(False))] * passes)
     pred_c, _ = _rates([(Xq.shape[0], lambda: query(True))] * passes)
-    return SpeedResult(name, model.n_in, model.n_out, X.shape[0], model.num_rfs, upd, pred,
-                       pred_c, upd_wall, pred_wall, first)
+    return SpeedResult(
+        name,
+        model.n_in,
+        model.n_out,
+        X.shape[0],
+        model.num_rfs,
+        upd,
+        pred,
+        pred_c,
+        upd_wall,
+        pred_wall,
+        first,
+    )
 
 
 def load_reference(name: str, seed: int) -> tuple[dict[str, np.ndarray], dict[str, Any]]:

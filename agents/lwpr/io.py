@@ -53,8 +53,10 @@ def read(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], str]:
         raise ValueError(f"{os.fspath(path)!r} is not a {FORMAT_NAME} model file")
     version = int(arrays["version"])
     if version != FORMAT_VERSION:
-        raise ValueError(f"{os.fspath(path)!r} has format version {version}; this library "
-                         f"reads version {FORMAT_VERSION} only")
+        raise ValueError(
+            f"{os.fspath(path)!r} has format version {version}; this library "
+            f"reads version {FORMAT_VERSION} only"
+        )
     if json.loads(str(arrays["layout"])) != [list(f) for f in FIELDS]:
         raise ValueError(f"{os.fspath(path)!r} has an unknown receptive-field layout")
     return arrays, str(arrays["params"])

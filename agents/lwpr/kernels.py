@@ -89,6 +89,8 @@ def unbundle(ints, reals, n, n_out):
     norm_out = reals[N_PRM + n : N_PRM + n + n_out]
     stats = reals[N_PRM + n + n_out : N_PRM + n + n_out + 1 + 2 * n]
     return off, counts, prm, norm_in, norm_out, stats
+
+
 UPDATE_CUTOFF = 0.001  # an RF is updated only where its weight exceeds this
 
 
@@ -143,8 +145,21 @@ def _update_output(Fd, nk, off, n, xn, yn, prm, ws):
             continue
         Fd[k, off[W]] = w
         ymz = update_means(Fd, k, off, n, xn, yn, w, xmz)
-        yp_k, e_cv, e = update_regression(Fd, k, off, n, xmz, ymz, w, ws[WS_XRES], ws[WS_YRES],
-                                          ws[WS_ECV], ws[WS_YTARGET], ws[WS_XU], ws[WS_S])
+        yp_k, e_cv, e = update_regression(
+            Fd,
+            k,
+            off,
+            n,
+            xmz,
+            ymz,
+            w,
+            ws[WS_XRES],
+            ws[WS_YRES],
+            ws[WS_ECV],
+            ws[WS_YTARGET],
+            ws[WS_XU],
+            ws[WS_S],
+        )
         if Fd[k, off[TRUST]] != 0.0:
             yp += w * yp_k
             sum_w += w
@@ -214,8 +229,17 @@ def update(F, ints, reals, x, y, ws, yp_out):
                         inherited[0, i] = Fd[ind_max, off[D] + i]
                         inherited[1, i] = Fd[ind_max, off[M] + i]
                         inherited[2, i] = Fd[ind_max, off[ALPHA] + i]
-                    init_rf(Fd, nk, off, n, xn, Fd[ind_max, off[BETA0]],
-                            int(Fd[ind_max, off[N_REG]]), inherited, prm)
+                    init_rf(
+                        Fd,
+                        nk,
+                        off,
+                        n,
+                        xn,
+                        Fd[ind_max, off[BETA0]],
+                        int(Fd[ind_max, off[N_REG]]),
+                        inherited,
+                        prm,
+                    )
                 else:
                     init_rf(Fd, nk, off, n, xn, yn, 2 if n > 1 else 1, metric, prm)
                 counts[0, d] = nk + 1
@@ -268,8 +292,11 @@ def _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
             sig2 = 0.0
             for i in range(nr):
                 sig2 += s[i] * s[i] / Fd[k, off[SSS2] + i]
-            sig2 = (Fd[k, off[SUM_ECV2] + nr - 1]
-                    / (Fd[k, off[SUM_W] + nr - 1] - Fd[k, off[SSP]]) * (1.0 + w * sig2))
+            sig2 = (
+                Fd[k, off[SUM_ECV2] + nr - 1]
+                / (Fd[k, off[SUM_W] + nr - 1] - Fd[k, off[SSP]])
+                * (1.0 + w * sig2)
+            )
             sum_wyy += w * yk * yk
             sum_conf += w * sig2
         sum_wy += w * yk
@@ -295,8 +322,7 @@ def predict(F, ints, reals, x, with_conf, ws, out):
     diag = prm[PRM_DIAG_ONLY] != 0.0
     kernel = int(prm[PRM_KERNEL])
     for d in range(n_out):
-        y, c = _predict_output(F[d], counts[0, d], off, n, xn, cutoff, diag, kernel, with_conf,
-                               ws)
+        y, c = _predict_output(F[d], counts[0, d], off, n, xn, cutoff, diag, kernel, with_conf, ws)
         out[0, d] = y * norm_out[d]
         out[1, d] = c * norm_out[d]
     return 0

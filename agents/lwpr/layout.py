@@ -99,8 +99,9 @@ def pack(fields: dict[str, np.ndarray], n: int, diag: bool) -> np.ndarray:
     for i, (name, code) in enumerate(FIELDS):
         a = np.asarray(fields[name], dtype=np.float64)
         if a.shape != (k, *field_shape(name, n)):
-            raise ValueError(f"field {name!r} has shape {a.shape}, expected "
-                             f"{(k, *field_shape(name, n))}")
+            raise ValueError(
+                f"field {name!r} has shape {a.shape}, expected {(k, *field_shape(name, n))}"
+            )
         if code == 3 and diag:
             a = a[:, np.arange(n), np.arange(n)]
         rows[:, off[i] : off[i + 1]] = a.reshape(k, -1)

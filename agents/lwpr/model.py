@@ -63,8 +63,15 @@ class LWPR:
         an unknown name raises ``TypeError``, an invalid value ``ValueError``
     """
 
-    def __init__(self, n_in: int, n_out: int, *, prior: PriorFn | None = None,
-                 prior_jacobian: PriorJacobianFn | None = None, **params: Any) -> None:
+    def __init__(
+        self,
+        n_in: int,
+        n_out: int,
+        *,
+        prior: PriorFn | None = None,
+        prior_jacobian: PriorJacobianFn | None = None,
+        **params: Any,
+    ) -> None:
         for name, v in (("n_in", n_in), ("n_out", n_out)):
             if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
                 raise ValueError(f"{name}={v!r} must be a positive integer")
@@ -83,8 +90,9 @@ class LWPR:
         self._metric = metric_arrays(p.init_D, p.init_alpha, self.n_in, bool(p.diag_only))
         norm_in = norm_vector("norm_in", p.norm_in, self.n_in)
         norm_out = norm_vector("norm_out", p.norm_out, self.n_out)
-        self._prior_weight = (2.0 * self.n_in + 1.0 if p.prior_weight is None
-                              else float(p.prior_weight))
+        self._prior_weight = (
+            2.0 * self.n_in + 1.0 if p.prior_weight is None else float(p.prior_weight)
+        )
         off = layout.offsets(self.n_in, bool(p.diag_only))
         self._F = np.zeros((self.n_out, _INITIAL_CAPACITY, int(off[-1])))
         # bundled state of the kernels (layout in agents.lwpr.kernels), with named views
@@ -140,15 +148,18 @@ class LWPR:
 
     # ------------------------------------------------------------------ prediction
     @overload
-    def predict(self, x: np.ndarray, return_conf: Literal[False] = ...,
-                create: bool = ...) -> np.ndarray: ...
+    def predict(
+        self, x: np.ndarray, return_conf: Literal[False] = ..., create: bool = ...
+    ) -> np.ndarray: ...
 
     @overload
-    def predict(self, x: np.ndarray, return_conf: Literal[True],
-                create: bool = ...) -> tuple[np.ndarray, np.ndarray]: ...
+    def predict(
+        self, x: np.ndarray, return_conf: Literal[True], create: bool = ...
+    ) -> tuple[np.ndarray, np.ndarray]: ...
 
-    def predict(self, x: np.ndarray, return_conf: bool = False,
-                create: bool = True) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+    def predict(
+        self, x: np.ndarray, return_conf: bool = False, create: bool = True
+    ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
         """Prediction (11) at ``x``, shape ``(n_out,)``; outputs without an active
         trustworthy RF predict 0 with confidence ``inf`` (the reference library returns 1e20).
 
@@ -168,15 +179,18 @@ class LWPR:
         return (out[0], out[1]) if return_conf else out[0]
 
     @overload
-    def predict_many(self, X: np.ndarray, return_conf: Literal[False] = ...,
-                     create: bool = ...) -> np.ndarray: ...
+    def predict_many(
+        self, X: np.ndarray, return_conf: Literal[False] = ..., create: bool = ...
+    ) -> np.ndarray: ...
 
     @overload
-    def predict_many(self, X: np.ndarray, return_conf: Literal[True],
-                     create: bool = ...) -> tuple[np.ndarray, np.ndarray]: ...
+    def predict_many(
+        self, X: np.ndarray, return_conf: Literal[True], create: bool = ...
+    ) -> tuple[np.ndarray, np.ndarray]: ...
 
-    def predict_many(self, X: np.ndarray, return_conf: bool = False,
-                     create: bool = True) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+    def predict_many(
+        self, X: np.ndarray, return_conf: bool = False, create: bool = True
+    ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
         """:meth:`predict` of every row of ``X`` ``(N, n_in)``; returns ``(N, n_out)`` arrays.
         With a prior and ``create``, rows are processed in order, as single queries."""
         X = np.ascontiguousarray(X, dtype=np.float64)
@@ -198,23 +212,35 @@ class LWPR:
         """Write the model to ``path`` (format in :mod:`agents.lwpr.io`; prior functions are
         not saved: pass them again to :meth:`load`)."""
         arrays = {f"rf_{d}": self._F[d, : self._counts[0, d]] for d in range(self.n_out)}
-        arrays.update(shape=np.array([self.n_in, self.n_out]), counts=self._counts,
-                      stats=self._stats)
+        arrays.update(
+            shape=np.array([self.n_in, self.n_out]), counts=self._counts, stats=self._stats
+        )
         io.write(path, arrays, self.params.to_json())
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str], *, prior: PriorFn | None = None,
-             prior_jacobian: PriorJacobianFn | None = None) -> LWPR:
+    def load(
+        cls,
+        path: str | os.PathLike[str],
+        *,
+        prior: PriorFn | None = None,
+        prior_jacobian: PriorJacobianFn | None = None,
+    ) -> LWPR:
         """Read a model written by :meth:`save`; ``ValueError`` for an unknown format."""
         arrays, params_json = io.read(path)
         n_in, n_out = (int(v) for v in arrays["shape"])
-        model = cls(n_in, n_out, prior=prior, prior_jacobian=prior_jacobian,
-                    **LWPRParams.from_json(params_json).__dict__)
+        model = cls(
+            n_in,
+            n_out,
+            prior=prior,
+            prior_jacobian=prior_jacobian,
+            **LWPRParams.from_json(params_json).__dict__,
+        )
         counts = np.asarray(arrays["counts"], dtype=np.int64)
         rows = [np.asarray(arrays[f"rf_{d}"], dtype=np.float64) for d in range(n_out)]
         stride = int(model._off[-1])
         if counts.shape != (2, n_out) or any(
-                r.shape != (counts[0, d], stride) for d, r in enumerate(rows)):
+            r.shape != (counts[0, d], stride) for d, r in enumerate(rows)
+        ):
             raise ValueError(f"{os.fspath(path)!r} has inconsistent receptive-field arrays")
         model._ensure_capacity(int(counts[0].max()) + 1)
         for d, r in enumerate(rows):
@@ -272,13 +298,21 @@ class LWPR:
             need &= self._counts[0] < self.params.max_rfs
         if not need.any():
             return
-        y0, jac = linearise(x, self.n_out, self.prior, self.prior_jacobian,
-                            self.params.prior_tol)
+        y0, jac = linearise(x, self.n_out, self.prior, self.prior_jacobian, self.params.prior_tol)
         xn = x / self._norm_in
         self._ensure_capacity(int(self._counts[0].max()) + 2)
         for d in np.flatnonzero(need):
             slopes = jac[d] * self._norm_in / self._norm_out[d]
-            kernels.init_prior_rf(self._F[d], self._counts[0, d], self._off, self.n_in, xn,
-                                  y0[d] / self._norm_out[d], slopes, self._prior_weight,
-                                  self._metric, self._reals[: rf.N_PRM])
+            kernels.init_prior_rf(
+                self._F[d],
+                self._counts[0, d],
+                self._off,
+                self.n_in,
+                xn,
+                y0[d] / self._norm_out[d],
+                slopes,
+                self._prior_weight,
+                self._metric,
+                self._reals[: rf.N_PRM],
+            )
             self._counts[0, d] += 1

@@ -149,8 +149,10 @@ class LWPRParams:
 
     def to_json(self) -> str:
         """JSON text of all parameters (arrays as nested lists)."""
-        d = {k: (np.asarray(v).tolist() if isinstance(v, np.ndarray | list | tuple) else v)
-             for k, v in dataclasses.asdict(self).items()}
+        d = {
+            k: (np.asarray(v).tolist() if isinstance(v, np.ndarray | list | tuple) else v)
+            for k, v in dataclasses.asdict(self).items()
+        }
         return json.dumps(d)
 
     @classmethod
@@ -168,8 +170,7 @@ def _require(name: str, value: Any, ok: Any, what: str) -> None:
         raise ValueError(f"{name}={value!r} must be finite and {what}")
 
 
-def metric_arrays(init_D: ArrayLike, init_alpha: ArrayLike, n: int,
-                  diag_only: bool) -> np.ndarray:
+def metric_arrays(init_D: ArrayLike, init_alpha: ArrayLike, n: int, diag_only: bool) -> np.ndarray:
     """(D, M, alpha) of a new RF, flattened, shape ``(3, n*n)``, or their diagonals, shape
     ``(3, n)``, if ``diag_only``; ``D = M^T M`` with M upper triangular (Cholesky factor)."""
     d = np.asarray(init_D, dtype=np.float64)
@@ -178,8 +179,9 @@ def metric_arrays(init_D: ArrayLike, init_alpha: ArrayLike, n: int,
     elif d.ndim == 1 and d.shape == (n,):
         d = np.diag(d)
     if d.shape != (n, n) or not np.all(np.isfinite(d)) or not np.allclose(d, d.T):
-        raise ValueError(f"init_D={init_D!r} must be a scalar, an {n}-vector or a symmetric "
-                         f"{n}x{n} matrix")
+        raise ValueError(
+            f"init_D={init_D!r} must be a scalar, an {n}-vector or a symmetric {n}x{n} matrix"
+        )
     if diag_only and np.any(d != np.diag(np.diag(d))):
         raise ValueError(f"init_D={init_D!r} must be diagonal when diag_only is set")
     try:

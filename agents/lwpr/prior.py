@@ -19,8 +19,13 @@ def _checked(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
     return a
 
 
-def linearise(x: np.ndarray, n_out: int, prior: PriorFn | None,
-              prior_jacobian: PriorJacobianFn | None, tol: float) -> tuple[np.ndarray, np.ndarray]:
+def linearise(
+    x: np.ndarray,
+    n_out: int,
+    prior: PriorFn | None,
+    prior_jacobian: PriorJacobianFn | None,
+    tol: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """Value ``f(x)`` and slopes ``J = df/dx`` (14) of the prior at ``x``, shape (n_out, n_in).
 
     With ``prior_jacobian`` the analytic derivatives are used. Otherwise the slopes come from
@@ -31,8 +36,10 @@ def linearise(x: np.ndarray, n_out: int, prior: PriorFn | None,
     n = x.shape[0]
     if prior_jacobian is not None:
         y0, jac = prior_jacobian(x.copy())
-        return (_checked("prior_jacobian", y0, (n_out,)),
-                _checked("prior_jacobian", jac, (n_out, n)))
+        return (
+            _checked("prior_jacobian", y0, (n_out,)),
+            _checked("prior_jacobian", jac, (n_out, n)),
+        )
     assert prior is not None
     y0 = _checked("prior", prior(x.copy()), (n_out,))
     jac = np.empty((n_out, n))

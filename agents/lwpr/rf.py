@@ -240,8 +240,9 @@ def update_regression(F, k, off, n, x, y, w, xres, yres, e_cv, ytarget, xu, s):
 
 
 @njit(cache=True, error_model="numpy")
-def _dist_derivatives(F, k, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2,
-                      dwdm, dj2dm, ddwdmdm, ddj2dmdm):
+def _dist_derivatives(
+    F, k, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2, dwdm, dj2dm, ddwdmdm, ddj2dmdm
+):
     """Derivatives of w and of the penalty of (13) in the upper-triangular entries of M."""
     om = off[M]
     od = off[D]
@@ -350,8 +351,9 @@ def update_distance_metric(F, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws)
     for i in range(n):
         dx[i] = xn[i] - F[k, oc + i]
     pen2 = 2.0 * prm[PRM_PENALTY] / n
-    _dist_derivatives(F, k, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2,
-                      dwdm, dj2dm, ddwdmdm, ddj2dmdm)
+    _dist_derivatives(
+        F, k, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2, dwdm, dj2dm, ddwdmdm, ddj2dmdm
+    )
 
     ddj1dwdw = 0.0
     if meta:

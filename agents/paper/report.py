@@ -269,6 +269,41 @@ def claims(series: dict[str, Series]) -> list[Claim]:
     return out
 
 
+def payload_claims(series: dict[str, Series], settings: Settings) -> list[Claim]:
+    """The robustness experiment's expectations (issue text, not the paper's): a payload the
+    nominal model does not know changes FF's error for good, and LWPR-FF learns it away.
+
+    "Re-adapts" means the last cycle has recovered more than half of the error jump that the
+    payload caused; "changes for good" that FF's last cycle differs from its unloaded one by
+    more than 10 %.
+    """
+    k = settings.payload_cycle
+    ff = series["ff-payload"].task_avg.mean(axis=0)
+    lw = series["lwpr-rbd-payload"].task_avg.mean(axis=0)
+    jump = lw[k] - lw[k - 1]
+    recovered = (lw[k] - lw[-1]) / jump if jump > 0 else float("nan")
+    return [
+        Claim(
+            "a payload changes FF's error and it stays changed",
+            "(issue: jumps and stays)",
+            f"{ff[k - 1]:.2f} -> {ff[k]:.2f} -> {ff[-1]:.2f} mm",
+            abs(ff[-1] - ff[k - 1]) > 0.1 * ff[k - 1],
+        ),
+        Claim(
+            "FF's error grows with the payload",
+            "(issue: jumps)",
+            f"{ff[k - 1]:.2f} -> {ff[k]:.2f} mm",
+            ff[k] > ff[k - 1],
+        ),
+        Claim(
+            "LWPR-FF re-adapts to the payload (recovers > 50 % of the jump)",
+            "(issue: re-adapts)",
+            f"{lw[k - 1]:.2f} -> {lw[k]:.2f} -> {lw[-1]:.2f} mm ({recovered:.0%} recovered)",
+            bool(recovered > 0.5),
+        ),
+    ]
+
+
 def claims_table(items: list[Claim]) -> Table:
     """Claim / paper / this run / holds?"""
     return Table(

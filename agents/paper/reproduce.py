@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from agents.paper import figures, report
-from agents.paper.runs import JobResult, Settings, plan, residual_policies, run_jobs
+from agents.paper.runs import Job, JobResult, Settings, plan, residual_policies, run_jobs
 
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
 
@@ -29,13 +29,38 @@ def _residual_training() -> dict[str, Any]:
     }
 
 
+def _run_file(job: Job, out: Path) -> Path:
+    return out / "runs" / f"{job.label}_seed{job.seed}.json"
+
+
+def _job_key(job: Job) -> str:
+    return json.dumps(asdict(job), sort_keys=True, default=str)
+
+
 def _save_run(result: JobResult, out: Path) -> None:
-    runs = out / "runs"
-    runs.mkdir(parents=True, exist_ok=True)
-    payload = {"job": asdict(result.job), "run": result.run}
-    (runs / f"{result.job.label}_seed{result.job.seed}.json").write_text(
-        json.dumps(payload, default=str)
-    )
+    path = _run_file(result.job, out)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if result.trace is not None:
+        np.savez_compressed(path.with_suffix(".npz"), **result.trace)
+    payload = {"job": json.loads(_job_key(result.job)), "run": result.run}
+    path.write_text(json.dumps(payload, default=str))
+
+
+def _load_run(job: Job, out: Path) -> JobResult | None:
+    """A finished run of exactly this job saved by an earlier invocation, or None."""
+    path = _run_file(job, out)
+    if not path.exists():
+        return None
+    saved = json.loads(path.read_text())
+    if json.dumps(saved["job"], sort_keys=True) != _job_key(job):
+        return None
+    trace = None
+    if job.trace_cycles:
+        if not path.with_suffix(".npz").exists():
+            return None
+        with np.load(path.with_suffix(".npz")) as data:
+            trace = {k: data[k] for k in data.files}
+    return JobResult(job, saved["run"], trace)
 
 
 def _traces(results: list[JobResult]) -> dict[str, dict[str, np.ndarray]]:
@@ -49,8 +74,12 @@ def summary_markdown(
     wall_time_s: float,
     command: str,
     image_prefix: str = "",
+    reused: int = 0,
 ) -> str:
-    """The results page: the paper's tables and figures side by side with this run's."""
+    """The results page: the paper's tables and figures side by side with this run's.
+
+    :param reused: how many runs came from an earlier invocation (``resume``).
+    """
 
     def img(key: str, alt: str) -> str:
         return f"![{alt}]({image_prefix}{figure_files[key].name})"
@@ -61,7 +90,8 @@ def summary_markdown(
         f"{settings.cycles} learning cycles, {seeds} seed{'s' if seeds > 1 else ''} "
         f"(mean ± std over seeds), encoder noise {settings.env_kwargs.get('sensor_noise', 1.0):g} "
         f"count, {settings.babble_points:,} motor-babbling points. Made by `{command}` in "
-        f"{wall_time_s / 60:.1f} min on this 2-core machine.",
+        f"{wall_time_s / 60:.1f} min on this 2-core machine"
+        + (f" ({reused} runs reused from an earlier invocation)." if reused else "."),
         "",
         "### Table 1: FF vs CT, RMS joint error (deg)",
         "",
@@ -84,6 +114,7 @@ def summary_markdown(
         f"{settings.payload_cycle} (avg task RMS, mm)",
         "",
         tables["payload"].markdown(),
+        tables["payload_claims"].markdown(),
         img("payload", "Payload added mid-run"),
         "",
         "### All controllers",
@@ -108,23 +139,32 @@ def reproduce(
     workers: int = 2,
     command: str = "scripts/reproduce_paper.py",
     readme: Path | None = None,
+    resume: bool = False,
 ) -> list[report.Claim]:
     """Run every job of :func:`agents.paper.runs.plan`, write all results into ``out``.
 
     :param readme: also put the summary into this README between its results markers.
+    :param resume: reuse the runs an earlier invocation saved in ``out/runs`` for exactly the
+        same job (agent, options, cycles, seed, schedule); run only the others.
     :return: the checked claims.
     """
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    results = run_jobs(plan(settings), settings, workers, on_done=lambda r: _save_run(r, out))
+    jobs = plan(settings)
+    reused = [r for r in (_load_run(j, out) for j in jobs) if r is not None] if resume else []
+    done = {_job_key(r.job) for r in reused}
+    todo = [j for j in jobs if _job_key(j) not in done]
+    results = reused + run_jobs(todo, settings, workers, on_done=lambda r: _save_run(r, out))
     wall = time.perf_counter() - start
     series = report.collect(results)
     checked = report.claims(series)
+    payload_checked = report.payload_claims(series, settings)
     tables = {
         "table1": report.table1(series),
         "table2": report.table2(series),
         "claims": report.claims_table(checked),
         "payload": report.payload_table(series, settings),
+        "payload_claims": report.claims_table(payload_checked),
         "comparison": report.comparison_table(series, _residual_training()),
     }
     for name, table in tables.items():
@@ -142,7 +182,7 @@ def reproduce(
         "fig3": figures.fig3(traces, settings.cycles - 1, out / "fig3_pd_vs_lwpr.png"),
         "payload": figures.fig_payload(series, settings, out / "payload.png"),
     }
-    body = summary_markdown(settings, tables, figure_files, wall, command)
+    body = summary_markdown(settings, tables, figure_files, wall, command, reused=len(reused))
     (out / "summary.md").write_text(body)
     meta = {
         "settings": asdict(settings),
@@ -154,6 +194,7 @@ def reproduce(
     if readme is not None:
         prefix = out.resolve().relative_to(readme.resolve().parent).as_posix() + "/"
         update_readme(
-            readme, summary_markdown(settings, tables, figure_files, wall, command, prefix)
+            readme,
+            summary_markdown(settings, tables, figure_files, wall, command, prefix, len(reused)),
         )
-    return checked
+    return checked + payload_checked

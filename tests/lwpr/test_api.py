@@ -90,13 +90,20 @@ def test_copy_is_independent(trained: LWPR, state_of, same_state) -> None:
     assert c.n_data == trained.n_data + 100
 
 
-@pytest.mark.parametrize(("x", "y", "match"), [
-    ([np.nan, 0.0], [0.0, 0.0], "x"), ([0.0, np.inf], [0.0, 0.0], "x"),
-    ([0.0, 0.0], [np.nan, 0.0], "y"), ([0.0, 0.0, 0.0], [0.0, 0.0], "x"),
-    ([0.0, 0.0], [0.0], "y"), ([[0.0, 0.0]], [0.0, 0.0], "x"),
-])
-def test_bad_input_leaves_model_unchanged(trained: LWPR, state_of, same_state, x, y,
-                                          match: str) -> None:
+@pytest.mark.parametrize(
+    ("x", "y", "match"),
+    [
+        ([np.nan, 0.0], [0.0, 0.0], "x"),
+        ([0.0, np.inf], [0.0, 0.0], "x"),
+        ([0.0, 0.0], [np.nan, 0.0], "y"),
+        ([0.0, 0.0, 0.0], [0.0, 0.0], "x"),
+        ([0.0, 0.0], [0.0], "y"),
+        ([[0.0, 0.0]], [0.0, 0.0], "x"),
+    ],
+)
+def test_bad_input_leaves_model_unchanged(
+    trained: LWPR, state_of, same_state, x, y, match: str
+) -> None:
     model = trained.copy()
     before = state_of(model)
     with pytest.raises(ValueError, match=match):
@@ -129,8 +136,9 @@ def test_normalisation_is_a_change_of_units() -> None:
     for x, y in zip(X, Y, strict=True):
         plain.update(x, y)
         scaled.update(x * s_in, y * s_out)
-    np.testing.assert_allclose(scaled.predict_many(X[:50] * s_in),
-                               plain.predict_many(X[:50]) * s_out, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(
+        scaled.predict_many(X[:50] * s_in), plain.predict_many(X[:50]) * s_out, rtol=1e-6, atol=1e-9
+    )
     assert plain.num_rfs == scaled.num_rfs
 
 
@@ -142,8 +150,15 @@ def test_scalar_normalisation_broadcasts() -> None:
         np.testing.assert_array_equal(a.update(x, y), b.update(x, y))
 
 
-@pytest.mark.parametrize("kw", [dict(kernel="bisquare"), dict(diag_only=False, meta=True),
-                                dict(update_D=False, init_D=40.0), dict(meta=True)])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(kernel="bisquare"),
+        dict(diag_only=False, meta=True),
+        dict(update_D=False, init_D=40.0),
+        dict(meta=True),
+    ],
+)
 def test_variants_learn(kw: dict) -> None:
     X, Y = sine_data(3000)
     model = LWPR(2, 2, **({"init_D": 10.0, "w_gen": 0.2} | kw))
@@ -209,6 +224,5 @@ def test_confidence_is_larger_away_from_the_data() -> None:
     model = LWPR(2, 1, init_D=10.0, w_gen=0.2)
     for x, y in zip(X, Y, strict=True):
         model.update(x, y)
-    confs = [model.predict(np.array([v, v]), return_conf=True)[1][0]
-             for v in (-0.5, 0.1, 0.3)]
+    confs = [model.predict(np.array([v, v]), return_conf=True)[1][0] for v in (-0.5, 0.1, 0.3)]
     assert confs[0] < confs[1] < confs[2] < np.inf

@@ -13,10 +13,24 @@ from agents.lwpr import LWPR, LWPRParams
 
 # The reference C library's defaults (lwpr_init_model) that the brief and README list.
 REFERENCE_DEFAULTS = {
-    "init_D": 25.0, "init_alpha": 50.0, "diag_only": True, "meta": False, "meta_rate": 250.0,
-    "penalty": 1e-6, "w_gen": 0.1, "w_prune": 1.0, "init_lambda": 0.999,
-    "final_lambda": 0.99999, "tau_lambda": 0.9999, "init_S2": 1e-10, "add_threshold": 0.5,
-    "kernel": "gaussian", "norm_in": 1.0, "norm_out": 1.0, "update_D": True, "cutoff": 0.001,
+    "init_D": 25.0,
+    "init_alpha": 50.0,
+    "diag_only": True,
+    "meta": False,
+    "meta_rate": 250.0,
+    "penalty": 1e-6,
+    "w_gen": 0.1,
+    "w_prune": 1.0,
+    "init_lambda": 0.999,
+    "final_lambda": 0.99999,
+    "tau_lambda": 0.9999,
+    "init_S2": 1e-10,
+    "add_threshold": 0.5,
+    "kernel": "gaussian",
+    "norm_in": 1.0,
+    "norm_out": 1.0,
+    "update_D": True,
+    "cutoff": 0.001,
 }
 
 
@@ -45,13 +59,25 @@ def test_unknown_parameter_lists_valid_names() -> None:
         LWPR(2, 1, w_gen_typo=0.3)
 
 
-@pytest.mark.parametrize(("name", "value"), [
-    ("w_gen", 1.5), ("w_gen", float("nan")), ("init_lambda", 0.0), ("penalty", -1.0),
-    ("kernel", "cauchy"), ("prune", "random"), ("max_rfs", 0), ("meta_rate", -3.0),
-    ("init_D", -1.0),
-    ("init_D", [[1.0, 2.0], [0.0, 1.0]]), ("init_alpha", 0.0), ("norm_in", [1.0, 0.0]),
-    ("norm_out", [1.0, 2.0]), ("cutoff", 0.0),
-])
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [
+        ("w_gen", 1.5),
+        ("w_gen", float("nan")),
+        ("init_lambda", 0.0),
+        ("penalty", -1.0),
+        ("kernel", "cauchy"),
+        ("prune", "random"),
+        ("max_rfs", 0),
+        ("meta_rate", -3.0),
+        ("init_D", -1.0),
+        ("init_D", [[1.0, 2.0], [0.0, 1.0]]),
+        ("init_alpha", 0.0),
+        ("norm_in", [1.0, 0.0]),
+        ("norm_out", [1.0, 2.0]),
+        ("cutoff", 0.0),
+    ],
+)
 def test_bad_value_names_the_value(name: str, value: object) -> None:
     with pytest.raises(ValueError, match=name):
         LWPR(2, 1, **{name: value})

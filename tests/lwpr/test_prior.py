@@ -38,8 +38,10 @@ def test_exact_prior_predicts_the_linearisation_before_any_data() -> None:
     assert m.num_rfs == (1, 1, 1)
     u = np.random.default_rng(0).standard_normal(9)
     u /= np.linalg.norm(u)
-    errs = [np.abs(m.predict(X0 + r * u, create=False) - f(X0 + r * u)).max()
-            for r in (0.04, 0.02, 0.01)]
+    errs = [
+        np.abs(m.predict(X0 + r * u, create=False) - f(X0 + r * u)).max()
+        for r in (0.04, 0.02, 0.01)
+    ]
     # second order in the distance: halving it quarters the error
     assert 0.2 < errs[1] / errs[0] < 0.3 and 0.2 < errs[2] / errs[1] < 0.3
     assert errs[0] < 0.05

@@ -73,8 +73,10 @@ def test_cross2d_nmse_as_reference(seed: int) -> None:
 
 @pytest.mark.slow
 def test_cross2d_all_seeds() -> None:
-    errs, rfs = zip(*[(e, m.num_rfs[0]) for m, e, _ in
-                      (run_reference("cross2d", s) for s in range(10))], strict=True)
+    errs, rfs = zip(
+        *[(e, m.num_rfs[0]) for m, e, _ in (run_reference("cross2d", s) for s in range(10))],
+        strict=True,
+    )
     assert np.mean(errs) <= 0.04
     assert abs(np.mean(rfs) - 40.3) <= 0.25 * 40.3
 
@@ -84,10 +86,15 @@ def test_cross2d_all_seeds() -> None:
 # on these seeds); with the paper's rule cross20d 0.128 (seed 1 collapses to 0.35 after ~1000
 # prunings; the 0.02 target is NOT met) and cross25d 0.095. Thresholds sit just above these.
 @pytest.mark.slow
-@pytest.mark.parametrize(("name", "max_nmse", "prune"), [
-    ("cross20d", 0.02, "larger"), ("cross20d", 0.15, "smaller"),
-    ("cross25d", 0.075, "larger"), ("cross25d", 0.11, "smaller"),
-])
+@pytest.mark.parametrize(
+    ("name", "max_nmse", "prune"),
+    [
+        ("cross20d", 0.02, "larger"),
+        ("cross20d", 0.15, "smaller"),
+        ("cross25d", 0.075, "larger"),
+        ("cross25d", 0.11, "smaller"),
+    ],
+)
 def test_high_dimensional_cross(name: str, max_nmse: float, prune: str) -> None:
     errs = [run_reference(name, s, prune=prune)[1] for s in range(3)]
     assert np.mean(errs) <= max_nmse
