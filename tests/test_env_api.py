@@ -283,8 +283,10 @@ def test_rgb_array_render_shows_the_arm() -> None:
     ],
 )
 def test_bad_arguments_raise_clear_errors(kwargs: dict, message: str) -> None:
-    with pytest.raises(ValueError, match=message):
-        gym.make(FIG8, **kwargs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # gym.make's own note on an unknown render mode
+        with pytest.raises(ValueError, match=message):
+            gym.make(FIG8, **kwargs)
 
 
 def test_bad_payload_and_reset_options_raise() -> None:
