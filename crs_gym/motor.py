@@ -83,11 +83,6 @@ class MotorParams:
         """Reflected rotor inertia at the joint, ``J_rotor N^2`` (kg m^2)."""
         return self.J_rotor * self.N**2
 
-    @property
-    def tau_max(self) -> NDArray[np.float64]:
-        """Largest joint torque the drive can deliver, ``N Kt i_max`` (N m)."""
-        return self.N * self.Kt * self.i_max
-
     def friction(self, qd: NDArray[np.float64]) -> NDArray[np.float64]:
         """Joint-side friction torque opposing the joint velocity ``qd`` (N m)."""
         w = self.N * qd

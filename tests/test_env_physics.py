@@ -196,3 +196,20 @@ def test_inverse_kinematics_round_trip_and_reach() -> None:
         np.testing.assert_allclose(kin.ik(kin.fk(q)), q, atol=1e-9)
     with pytest.raises(ValueError, match="out of reach"):
         kin.ik(np.array([1.0, 0.0, 0.3]))
+
+
+def test_rigid_body_model_terms_add_up_to_eq1() -> None:
+    """torque = M(q) qdd + C(q, qd) + G(q) (+ friction), and volts invert the drive."""
+    model = RigidBodyModel(TRUE_URDF, A460_MOTOR)
+    for _ in range(10):
+        q, qd, qdd = RNG.uniform(-1.0, 1.0, (3, 3))
+        tau = model.torque(q, qd, qdd)
+        np.testing.assert_allclose(
+            tau, model.mass_matrix(q) @ qdd + model.nonlinear_effects(q, qd), atol=1e-10
+        )
+        np.testing.assert_allclose(
+            model.nonlinear_effects(q, np.zeros(3)), model.gravity(q), atol=1e-10
+        )
+        v = model.volts(q, qd, qdd)
+        m = A460_MOTOR
+        np.testing.assert_allclose(m.N * m.Kt * (v - m.Ke * m.N * qd) / m.R, tau, atol=1e-10)
