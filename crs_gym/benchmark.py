@@ -1,66 +1,121 @@
 """Speed of the environment against the bare PyBullet torque loop on the same URDF.
 
-Both loops run in one process, interleaved in rounds, so the machine's load hits them alike;
-the figure that matters is the ratio of their rates.
+Both loops live in one process and run in alternating chunks of a few hundred steps, so a burst
+of load from other tenants of a shared machine hits both alike; each loop's rate is taken from
+its fastest chunks (a low percentile of the chunk times), and the figure that matters is the
+ratio of the two rates. Both hold the arm at the reference's start pose against gravity: the
+raw loop with the gravity torque, the env with the stall voltage that makes it,
+``V = R tau_g / (N Kt)``. Neither spends its time falling onto a joint limit (PyBullet's limit
+constraints make a step dearer) or in terminated episodes.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
 import pybullet as pb
+from numpy.typing import NDArray
 
 from crs_gym.assets import TRUE_URDF
 
+#: Percentile of the chunk times that stands for a loop's speed (the fastest tenth).
+CHUNK_PERCENTILE = 10.0
 
-def _raw_loop(steps: int) -> float:
-    """Seconds for ``steps`` of getJointStates + setJointMotorControlArray + stepSimulation."""
-    cid = pb.connect(pb.DIRECT)
-    try:
+
+class _RawLoop:
+    """getJointStates + setJointMotorControlArray + stepSimulation, holding the arm at ``q0``."""
+
+    def __init__(self, q0: NDArray[np.float64]) -> None:
+        self.cid = cid = pb.connect(pb.DIRECT)
         pb.setGravity(0, 0, -9.81, physicsClientId=cid)
         pb.setTimeStep(1e-3, physicsClientId=cid)
-        robot = pb.loadURDF(str(TRUE_URDF), useFixedBase=True, physicsClientId=cid)
-        joints = [0, 1, 2]
+        self.robot = pb.loadURDF(str(TRUE_URDF), useFixedBase=True, physicsClientId=cid)
+        self.joints = [0, 1, 2]
+        for j in self.joints:
+            pb.resetJointState(self.robot, j, float(q0[j]), 0.0, physicsClientId=cid)
         pb.setJointMotorControlArray(
-            robot, joints, pb.VELOCITY_CONTROL, forces=[0.0] * 3, physicsClientId=cid
+            self.robot, self.joints, pb.VELOCITY_CONTROL, forces=[0.0] * 3, physicsClientId=cid
         )
-        tau = [0.0, 0.0, 0.0]
-        start = time.perf_counter()
+        zeros = [0.0] * 3
+        self.tau = list(
+            pb.calculateInverseDynamics(
+                self.robot, [float(v) for v in q0], zeros, zeros, physicsClientId=cid
+            )
+        )
+
+    def run(self, steps: int) -> None:
+        robot, joints, tau, cid = self.robot, self.joints, self.tau, self.cid
         for _ in range(steps):
             pb.getJointStates(robot, joints, physicsClientId=cid)
             pb.setJointMotorControlArray(
                 robot, joints, pb.TORQUE_CONTROL, forces=tau, physicsClientId=cid
             )
             pb.stepSimulation(physicsClientId=cid)
-        return time.perf_counter() - start
-    finally:
-        pb.disconnect(cid)
+
+    def close(self) -> None:
+        pb.disconnect(self.cid)
 
 
-def _env_loop(env_id: str, steps: int) -> float:
-    """Seconds for ``steps`` of ``env.step`` through ``gym.make`` (zero volts, from reset)."""
-    env = gym.make(env_id, n_cycles=None)
-    try:
-        env.reset(seed=0)
-        action = np.zeros(3, dtype=np.float32)
-        env.step(action)  # the passive checker's first-step checks are not what we time
-        start = time.perf_counter()
+class _EnvLoop:
+    """``env.step`` through ``gym.make`` at the voltage that holds ``tau_hold`` at rest."""
+
+    def __init__(self, env_id: str, tau_hold: list[float]) -> None:
+        self.env = gym.make(env_id, n_cycles=None)
+        self.env.reset(seed=0)
+        m = self.env.unwrapped.motor
+        self.action = (m.R * np.asarray(tau_hold) / (m.N * m.Kt)).astype(np.float32)
+        self.env.step(self.action)  # the passive checker's first-step checks are not timed
+
+    def run(self, steps: int) -> None:
+        step, action = self.env.step, self.action
         for _ in range(steps):
-            env.step(action)
-        return time.perf_counter() - start
-    finally:
-        env.close()
+            _, _, terminated, truncated, _ = step(action)
+            if terminated or truncated:
+                raise RuntimeError("the benchmark's holding voltage let the arm fall")
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def _chunk_seconds(run: Callable[[int], None], chunk: int) -> float:
+    start = time.perf_counter()
+    run(chunk)
+    return time.perf_counter() - start
 
 
 def benchmark_env(
-    env_id: str = "crs_gym/A460Figure8-v0", steps: int = 5000, rounds: int = 5
+    env_id: str = "crs_gym/A460Figure8-v0", chunk: int = 250, chunks: int = 200
 ) -> dict[str, float]:
-    """Best-of-``rounds`` step rates (steps/s) of the env and of the raw loop, and their ratio."""
-    raw, env = [], []
-    for _ in range(rounds):
-        raw.append(steps / _raw_loop(steps))
-        env.append(steps / _env_loop(env_id, steps))
-    raw_rate, env_rate = max(raw), max(env)
-    return {"env_steps_per_s": env_rate, "raw_steps_per_s": raw_rate, "ratio": env_rate / raw_rate}
+    """Step rates (steps/s) of the env and of the raw loop, and their ratio.
+
+    :param chunk: steps per timed chunk.
+    :param chunks: chunks per loop, alternating between the two loops.
+    """
+    if chunk < 1 or chunks < 1:
+        raise ValueError(f"chunk={chunk!r} and chunks={chunks!r} must be >= 1")
+    probe = gym.make(env_id)
+    q0 = probe.unwrapped.reference.sample(0)[:3].copy()
+    probe.close()
+    raw = _RawLoop(q0)
+    env = _EnvLoop(env_id, raw.tau)
+    try:
+        times = np.array(
+            [
+                (_chunk_seconds(raw.run, chunk), _chunk_seconds(env.run, chunk))
+                for _ in range(chunks)
+            ]
+        )
+    finally:
+        env.close()
+        raw.close()
+    raw_s, env_s = np.percentile(times, CHUNK_PERCENTILE, axis=0) / chunk
+    return {
+        "env_steps_per_s": 1.0 / env_s,
+        "raw_steps_per_s": 1.0 / raw_s,
+        "ratio": raw_s / env_s,
+        "ratio_median_chunk": float(np.median(times[:, 0] / times[:, 1])),
+        "steps_timed": chunk * chunks,
+    }

@@ -22,6 +22,8 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from crs_gym.buffers import state_array
+
 
 def _per_joint(value: ArrayLike, n: int, name: str, *, positive: bool) -> NDArray[np.float64]:
     arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
@@ -125,7 +127,9 @@ class MotorDrive:
     so ``L`` = 2.5 mH (L/R = 1 ms, the control period) delays the torque as on the real drive.
     """
 
-    def __init__(self, params: MotorParams, dt: float) -> None:
+    def __init__(
+        self, params: MotorParams, dt: float, current: NDArray[np.float64] | None = None
+    ) -> None:
         if not dt > 0:
             raise ValueError(f"dt={dt!r} must be > 0")
         self.params = params
@@ -135,10 +139,10 @@ class MotorDrive:
         with np.errstate(divide="ignore"):
             decay = np.where(tau_e > 0, np.exp(-self.dt / np.maximum(tau_e, 1e-300)), 0.0)
             mean = np.where(tau_e > 0, (1.0 - decay) * tau_e / self.dt, 0.0)
-        # Per joint: back-EMF gain, R, i_mean and i_end weights of the initial current
-        # (i_mean = i_ss + (i_0 - i_ss) * mean, i_end = i_ss + (i_0 - i_ss) * decay), current
-        # limit, torque gain, and the friction terms.
-        self._coeffs = np.ascontiguousarray(
+        #: Per joint (columns): back-EMF gain, R, i_mean and i_end weights of the initial current
+        #: (i_mean = i_ss + (i_0 - i_ss) * mean, i_end = i_ss + (i_0 - i_ss) * decay), current
+        #: limit, torque gain, the friction terms, and the supply voltage (last row).
+        self.coeffs = np.ascontiguousarray(
             np.stack(
                 [
                     p.Ke * p.N,
@@ -151,15 +155,17 @@ class MotorDrive:
                     p.b_visc,
                     p.F_coulomb,
                     p.omega_c,
+                    p.V_max,
                 ]
             )
         )
-        self.current = np.zeros(p.n_joints)
+        #: Armature currents (A), the drive's state; updated in place, in ``current`` if given
+        #: (see :func:`crs_gym.buffers.state_array`).
+        self.current = state_array(current, (p.n_joints,), "current")
 
     def reset(self, current: NDArray[np.float64] | None = None) -> None:
         """Set the armature currents (A); zero by default."""
-        n = self.params.n_joints
-        self.current = np.zeros(n) if current is None else np.array(current, dtype=np.float64)
+        self.current[:] = 0.0 if current is None else current
 
     def amplify(
         self, command: NDArray[np.float64], scale: NDArray[np.float64]
@@ -169,9 +175,10 @@ class MotorDrive:
         :return: applied volts and which joints were clipped.
         :raises ValueError: for a NaN or infinite command (nothing is changed).
         """
-        volts, clipped, finite = _amplify(command, scale, self.params.V_max)
-        if not finite:
-            raise ValueError(f"action {command.tolist()} must be finite voltages (V)")
+        n = self.params.n_joints
+        volts, clipped = np.empty(n), np.zeros(n, dtype=np.bool_)
+        if not amplify_into(command, scale, self.coeffs, volts, clipped):
+            raise ValueError(f"action {np.asarray(command).tolist()} must be finite voltages (V)")
         return volts, clipped
 
     def step(
@@ -182,44 +189,43 @@ class MotorDrive:
         :return: joint torque (N m, motor minus friction), mean current (A) over the period, and
             which joints hit the current limit.
         """
-        return _drive_step(volts, qd, self.current, self._coeffs)
+        n = self.params.n_joints
+        tau, i_mean, limited = np.empty(n), np.empty(n), np.zeros(n, dtype=np.bool_)
+        drive_step_into(volts, qd, self.current, self.coeffs, tau, i_mean, limited)
+        return tau, i_mean, limited
 
 
 @numba.njit(cache=True)
-def _amplify(command, scale, v_max):  # pragma: no cover - compiled
-    """Supply clipping of :meth:`MotorDrive.amplify`; ``finite`` is False for a NaN/inf input."""
-    n = command.shape[0]
-    volts = np.empty(n)
-    clipped = np.zeros(n, dtype=np.bool_)
+def amplify_into(command, scale, coeffs, volts, clipped):  # pragma: no cover - compiled
+    """Supply clipping of :meth:`MotorDrive.amplify` into ``volts`` and ``clipped``; ``coeffs``
+    is :attr:`MotorDrive.coeffs`. Returns False, with nothing written, for a NaN/inf input.
+    """
+    n = volts.shape[0]
+    v_max = coeffs[-1]
+    for j in range(n):
+        if not np.isfinite(command[j] * scale[j]):
+            return False
     for j in range(n):
         v = command[j] * scale[j]
-        if not np.isfinite(v):
-            return volts, clipped, False
-        if abs(v) > v_max[j]:
-            clipped[j] = True
-            v = v_max[j] if v > 0 else -v_max[j]
-        volts[j] = v
-    return volts, clipped, True
+        clipped[j] = abs(v) > v_max[j]
+        volts[j] = min(max(v, -v_max[j]), v_max[j])
+    return True
 
 
 @numba.njit(cache=True)
-def _drive_step(volts, qd, current, coeffs):  # pragma: no cover - compiled
-    """One period of :class:`MotorDrive` for every joint; updates ``current`` in place."""
-    n = volts.shape[0]
-    tau = np.empty(n)
-    i_mean = np.empty(n)
-    limited = np.zeros(n, dtype=np.bool_)
-    for j in range(n):
-        emf, R, mean, decay, i_max, gain, N, b, Fc, wc = coeffs[:, j]
+def drive_step_into(volts, qd, current, coeffs, tau, i_mean, limited):  # pragma: no cover
+    """One period of :class:`MotorDrive` for every joint, written into ``tau``, ``i_mean`` and
+    ``limited``; ``current`` (the state) is updated in place. ``coeffs`` is
+    :attr:`MotorDrive.coeffs`."""
+    for j in range(volts.shape[0]):
+        emf, R, mean, decay, i_max, gain, N, b, Fc, wc = coeffs[:10, j]
         i_ss = (volts[j] - emf * qd[j]) / R
         delta = current[j] - i_ss
         i_m = i_ss + delta * mean
         i_e = i_ss + delta * decay
-        if abs(i_m) > i_max:
-            limited[j] = True
-            i_m = i_max if i_m > 0 else -i_max
+        limited[j] = abs(i_m) > i_max
+        i_m = min(max(i_m, -i_max), i_max)
         current[j] = min(max(i_e, -i_max), i_max)
         i_mean[j] = i_m
         w = N * qd[j]
         tau[j] = gain * i_m - N * (b * w + Fc * np.tanh(w / wc))
-    return tau, i_mean, limited

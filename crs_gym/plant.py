@@ -13,6 +13,8 @@ model, so the two keep agreeing; the controllers' nominal model never knows it.
 
 from __future__ import annotations
 
+import functools
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -22,9 +24,18 @@ from numpy.typing import NDArray
 from pybullet_utils.bullet_client import BulletClient
 
 from crs_gym.assets import TRUE_URDF
+from crs_gym.buffers import state_array
 from crs_gym.kinematics import TOOL_FRAME
 from crs_gym.motor import MotorParams
 
+#: Writes the six floats of (q, qd) into a buffer, faster than a numpy assignment from a tuple.
+_PACK_STATE = struct.Struct("6d").pack_into
+# The per-step calls, bound once (the step runs every simulated millisecond).
+_ABA = pin.aba
+_SET_MOTORS = pb.setJointMotorControlArray
+_STEP = pb.stepSimulation
+_GET_STATES = pb.getJointStates
+_TORQUE = pb.TORQUE_CONTROL
 GRAVITY = 9.81
 #: Radius of the payload sphere (m); its rotational inertia is a solid sphere's, 2/5 m r^2.
 PAYLOAD_RADIUS = 0.03
@@ -37,10 +48,16 @@ class A460Plant:
     :param dt: physics step (s).
     :param urdf: the robot description simulated.
     :param gui: open PyBullet's GUI (``render_mode="human"``) instead of a headless client.
+    :param state: storage for :attr:`state`, ``(2, 3)`` (allocated if None).
     """
 
     def __init__(
-        self, motor: MotorParams, dt: float, urdf: str | Path = TRUE_URDF, gui: bool = False
+        self,
+        motor: MotorParams,
+        dt: float,
+        urdf: str | Path = TRUE_URDF,
+        gui: bool = False,
+        state: NDArray[np.float64] | None = None,
     ) -> None:
         self.dt = float(dt)
         self.client = BulletClient(connection_mode=pb.GUI if gui else pb.DIRECT)
@@ -74,10 +91,13 @@ class A460Plant:
         self._tool_joint = tool.parentJoint
         self._tool_placement = tool.placement
         self._forearm_inertia = self.model.inertias[self._tool_joint].copy()
-        self._armature = motor.armature.copy()
+        self._armature = motor.armature.tolist()
         self.payload_kg = 0.0
-        self.q = np.zeros(3)
-        self.qd = np.zeros(3)
+        #: Joint angles (row 0, rad) and velocities (row 1, rad/s), updated in place each step;
+        #: :attr:`q` and :attr:`qd` are views of it.
+        self.state = state_array(state, (2, 3), "state")
+        self.q, self.qd = self.state
+        self._pack_state = functools.partial(_PACK_STATE, memoryview(self.state.reshape(6)), 0)
 
     def set_payload(self, kg: float) -> None:
         """Attach a point-like payload of ``kg`` at the tool flange (0 removes it)."""
@@ -98,27 +118,29 @@ class A460Plant:
         """Put the arm at ``q`` moving at ``qd``."""
         for j, (qj, qdj) in enumerate(zip(q, qd, strict=True)):
             self.client.resetJointState(self.robot, self.joints[j], float(qj), float(qdj))
-        self.q = np.array(q, dtype=np.float64)
-        self.qd = np.array(qd, dtype=np.float64)
+        self.q[:] = q
+        self.qd[:] = qd
 
-    def step(self, tau: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Apply joint torques ``tau`` for one step; returns the acceleration it produced."""
-        qdd = pin.aba(self.model, self.data, self.q, self.qd, tau)
-        cid = self._cid  # the raw pybullet calls: BulletClient's per-call wrapper costs ~20 %
-        pb.setJointMotorControlArray(
-            self.robot,
-            self.joints,
-            pb.TORQUE_CONTROL,
-            forces=(tau - self._armature * qdd).tolist(),
+    def step(self, tau: NDArray[np.float64]) -> None:
+        """Apply joint torques ``tau`` (3 floats) for one step; updates :attr:`state`."""
+        # This runs once per millisecond: plain floats and the raw pybullet calls (BulletClient's
+        # per-call wrapper costs ~20 %), no temporary arrays.
+        d1, d2, d3 = _ABA(self.model, self.data, self.q, self.qd, tau).tolist()
+        t1, t2, t3 = tau.tolist()
+        a1, a2, a3 = self._armature
+        robot, joints, cid = self.robot, self.joints, self._cid
+        _SET_MOTORS(
+            robot,
+            joints,
+            _TORQUE,
+            forces=[t1 - a1 * d1, t2 - a2 * d2, t3 - a3 * d3],
             physicsClientId=cid,
         )
-        pb.stepSimulation(physicsClientId=cid)
-        (q1, qd1, _, _), (q2, qd2, _, _), (q3, qd3, _, _) = pb.getJointStates(
-            self.robot, self.joints, physicsClientId=cid
+        _STEP(physicsClientId=cid)
+        (q1, v1, _, _), (q2, v2, _, _), (q3, v3, _, _) = _GET_STATES(
+            robot, joints, physicsClientId=cid
         )
-        self.q = np.array((q1, q2, q3))
-        self.qd = np.array((qd1, qd2, qd3))
-        return qdd
+        self._pack_state(q1, q2, q3, v1, v2, v3)
 
     def tool_position(self) -> NDArray[np.float64]:
         """The tool point in the world (m), from PyBullet's forward kinematics of the current state.

@@ -6,8 +6,14 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from crs_gym.buffers import state_array
+
 #: 1000-line encoder read in quadrature (x4) on the motor, 100:1 gearing: counts per joint turn.
 A460_COUNTS_PER_REV = 1000 * 4 * 100
+
+
+#: Normal draws taken from the generator at once; the noise of one step is one row.
+NOISE_BLOCK = 1024
 
 
 class Encoders:
@@ -15,16 +21,24 @@ class Encoders:
 
     ``q_meas = resolution * round((q + n) / resolution)`` with ``n ~ N(0, (noise * resolution)^2)``
     and ``qd_meas = (q_meas[k] - q_meas[k-1]) / dt``, the noisy numerical derivative the paper's
-    controllers have to live with (Sec. 5.3).
+    controllers have to live with (Sec. 5.3). The noise is drawn from the caller's generator
+    :data:`NOISE_BLOCK` steps at a time (one call instead of one per step); :meth:`reset`
+    discards what is left, so an episode's noise depends only on the generator's state at reset.
 
     :param counts_per_rev: encoder counts per joint revolution.
     :param noise_counts: standard deviation of additive angle noise before quantisation, in counts.
     :param dt: sampling period (s).
     :param n_joints: number of encoders.
+    :param reading: storage for :attr:`reading`, ``(2, n_joints)`` (allocated if None).
     """
 
     def __init__(
-        self, counts_per_rev: int, noise_counts: float, dt: float, n_joints: int = 3
+        self,
+        counts_per_rev: int,
+        noise_counts: float,
+        dt: float,
+        n_joints: int = 3,
+        reading: NDArray[np.float64] | None = None,
     ) -> None:
         if not counts_per_rev > 0:
             raise ValueError(f"counts_per_rev={counts_per_rev!r} must be > 0")
@@ -33,39 +47,61 @@ class Encoders:
         self.resolution = 2.0 * np.pi / counts_per_rev
         self.noise_counts = float(noise_counts)
         self.dt = float(dt)
-        self._no_noise = np.zeros(n_joints)
-        self.q_prev: NDArray[np.float64] | None = None
+        #: ``(noise_counts, resolution, dt)``, the arguments of :func:`read_into`.
+        self.params = np.array([self.noise_counts, self.resolution, self.dt])
+        #: The last reading, the encoders' state: measured angles (row 0), velocities (row 1).
+        self.reading = state_array(reading, (2, n_joints), "reading")
+        self.started = False
+        self._normals = np.zeros((NOISE_BLOCK if noise_counts > 0 else 1, n_joints))
+        self._next = self._normals.shape[0]
 
-    def _noise(self, rng: np.random.Generator) -> NDArray[np.float64]:
-        """Standard normal draws (scaled by ``noise_counts`` inside the kernel)."""
-        if self.noise_counts > 0:
-            return rng.standard_normal(self._no_noise.shape[0])
-        return self._no_noise
+    def draw(self, rng: np.random.Generator) -> NDArray[np.float64]:
+        """The standard normal noise of the next reading (zeros without noise)."""
+        if self.noise_counts == 0:
+            return self._normals[0]
+        if self._next == NOISE_BLOCK:
+            self._normals = rng.standard_normal(self._normals.shape)
+            self._next = 0
+        self._next += 1
+        return self._normals[self._next - 1]
 
     def reset(self, q: NDArray[np.float64], rng: np.random.Generator) -> NDArray[np.float64]:
         """Read the angles at rest; the first velocity reading is zero."""
-        self.q_prev, _ = _read(q, q, self._noise(rng), self.noise_counts, self.resolution, self.dt)
-        return self.q_prev.copy()
+        self._next = self._normals.shape[0]
+        self.reading[0] = q  # the reading "before" the first: no velocity at rest
+        read_into(q, self.draw(rng), self.params, self.reading)
+        self.reading[1] = 0.0
+        self.started = True
+        return self.reading[0].copy()
 
     def read(
         self, q: NDArray[np.float64], rng: np.random.Generator
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Measured angles and their backward-difference velocity."""
-        if self.q_prev is None:
+        """Measured angles and their backward-difference velocity (new arrays)."""
+        if not self.started:
             raise RuntimeError("Encoders.read() before reset()")
-        q_meas, qd_meas = _read(
-            q, self.q_prev, self._noise(rng), self.noise_counts, self.resolution, self.dt
-        )
-        self.q_prev = q_meas
-        return q_meas, qd_meas
+        read_into(q, self.draw(rng), self.params, self.reading)
+        return self.reading[0].copy(), self.reading[1].copy()
+
+    def get_state(self) -> dict[str, object]:
+        """Everything a copy needs to continue identically (the reading and unused noise)."""
+        return {"reading": self.reading.copy(), "normals": self._normals.copy(), "next": self._next}
+
+    def set_state(self, state: dict[str, object]) -> None:
+        """Restore what :meth:`get_state` returned."""
+        self.reading[:] = state["reading"]
+        self._normals = np.array(state["normals"])
+        self._next = int(state["next"])
+        self.started = True
 
 
 @numba.njit(cache=True)
-def _read(q, q_prev, normal, noise_counts, resolution, dt):  # pragma: no cover - compiled
-    """Quantised angles (``noise_counts * normal`` counts added first) and their difference."""
-    q_meas = np.empty_like(q)
-    qd_meas = np.empty_like(q)
+def read_into(q, normal, params, reading):  # pragma: no cover - compiled
+    """One reading of :class:`Encoders` in place: ``reading[0]`` (the previous angles) becomes
+    the new quantised angles (``noise_counts * normal`` counts added first) and ``reading[1]``
+    their backward difference; ``params`` is :attr:`Encoders.params`."""
+    noise_counts, resolution, dt = params[0], params[1], params[2]
     for j in range(q.shape[0]):
-        q_meas[j] = np.round(q[j] / resolution + noise_counts * normal[j]) * resolution
-        qd_meas[j] = (q_meas[j] - q_prev[j]) / dt
-    return q_meas, qd_meas
+        q_meas = np.round(q[j] / resolution + noise_counts * normal[j]) * resolution
+        reading[1, j] = (q_meas - reading[0, j]) / dt
+        reading[0, j] = q_meas

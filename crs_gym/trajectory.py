@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -76,42 +77,51 @@ def phase(t: float, Tc: float, lead_in: float) -> tuple[float, float, float]:
     return omega * (t - lead_in), omega, 0.0
 
 
+@numba.njit(cache=True)
+def row_index(k: int, n_lead: int, n_rows: int) -> int:  # pragma: no cover - compiled
+    """Row sampled at step ``k`` of a table of ``n_lead`` lead-in rows and one cycle after."""
+    return k if k < n_lead else n_lead + (k - n_lead) % (n_rows - n_lead)
+
+
 @dataclass(frozen=True)
 class JointReference:
     """Desired tool and joint motion sampled every ``dt``: the lead-in, then one periodic cycle.
 
-    Rows hold ``q_d, qd_d, qdd_d, x_d`` (3 each). ``sample(k)`` is O(1), so the env pays nothing
-    for the IK at run time.
+    ``rows`` holds the lead-in's ``n_lead`` samples followed by one cycle's, each row
+    ``q_d, qd_d, qdd_d, x_d`` (3 each). ``sample(k)`` is O(1), so the env pays nothing for the
+    IK at run time.
     """
 
     dt: float
-    lead: NDArray[np.float64]
-    cycle: NDArray[np.float64]
-
-    @property
-    def n_lead(self) -> int:
-        """Samples in the lead-in."""
-        return self.lead.shape[0]
+    rows: NDArray[np.float64]
+    n_lead: int
 
     @property
     def n_cycle(self) -> int:
         """Samples in one cycle."""
-        return self.cycle.shape[0]
+        return self.rows.shape[0] - self.n_lead
+
+    @property
+    def lead(self) -> NDArray[np.float64]:
+        """The lead-in's rows."""
+        return self.rows[: self.n_lead]
+
+    @property
+    def cycle(self) -> NDArray[np.float64]:
+        """One cycle's rows."""
+        return self.rows[self.n_lead :]
+
+    def index(self, k: int) -> int:
+        """Row of ``rows`` that step ``k`` (from the episode start) samples."""
+        return row_index(k, self.n_lead, self.rows.shape[0])
 
     def sample(self, k: int) -> NDArray[np.float64]:
         """Row ``k`` (step index from the episode start)."""
-        if k < self.n_lead:
-            return self.lead[k]
-        return self.cycle[(k - self.n_lead) % self.n_cycle]
+        return self.rows[self.index(k)]
 
     def cycle_index(self, k: int) -> int:
         """Cycle that step ``k`` belongs to; -1 during the lead-in."""
         return -1 if k < self.n_lead else (k - self.n_lead) // self.n_cycle
-
-    @property
-    def all_rows(self) -> NDArray[np.float64]:
-        """Lead-in and cycle rows stacked."""
-        return np.vstack([self.lead, self.cycle])
 
 
 def build_reference(
@@ -149,8 +159,9 @@ def build_reference(
 
     lead = rows(dt * np.arange(n_lead))
     cycle = rows(lead_in + dt * np.arange(n_cycle))
-    ref = JointReference(dt=dt, lead=lead, cycle=cycle)
-    q_all = ref.all_rows[:, :3]
+    ref = JointReference(dt=dt, rows=np.vstack([lead, cycle]), n_lead=n_lead)
+    ref.rows.setflags(write=False)
+    q_all = ref.rows[:, :3]
     lo, hi = kin.lower + limit_margin, kin.upper - limit_margin
     bad = (q_all < lo) | (q_all > hi)
     if bad.any():
@@ -162,7 +173,7 @@ def build_reference(
             f"[{np.rad2deg(lo[j]):.1f}, {np.rad2deg(hi[j]):.1f}] deg: "
             "choose a smaller or nearer path"
         )
-    speed = np.abs(ref.all_rows[:, 3:6]).max()
+    speed = np.abs(ref.rows[:, 3:6]).max()
     if speed > max_speed:
         raise ValueError(
             f"the trajectory needs a joint speed of {speed:.2f} rad/s, above the arm's "

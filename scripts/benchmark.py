@@ -23,18 +23,23 @@ def env_main(argv: list[str] | None = None) -> int:
     """The env-vs-raw-PyBullet benchmark."""
     parser = argparse.ArgumentParser(prog="benchmark.py env", description="env step rate")
     parser.add_argument("--env", default=crs_gym.ENV_IDS[0], choices=crs_gym.ENV_IDS)
-    parser.add_argument("--steps", type=int, default=5000, help="steps per round (default 5000)")
-    parser.add_argument("--rounds", type=int, default=5, help="rounds, best kept (default 5)")
+    parser.add_argument("--chunk", type=int, default=250, help="steps per timed chunk (250)")
+    parser.add_argument(
+        "--chunks", type=int, default=200, help="chunks per loop, the loops alternating (200)"
+    )
     parser.add_argument("--out", type=Path, default=Path("results/bench_env.json"))
     args = parser.parse_args(argv)
-    if args.steps < 1 or args.rounds < 1:
-        parser.error("--steps and --rounds must be >= 1")
-    result = benchmark_env(args.env, steps=args.steps, rounds=args.rounds)
+    if args.chunk < 1 or args.chunks < 1:
+        parser.error("--chunk and --chunks must be >= 1")
+    result = benchmark_env(args.env, chunk=args.chunk, chunks=args.chunks)
     print(f"{'loop':<42}{'steps/s':>12}{'us/step':>10}")
     for label, key in (("raw PyBullet (get + set torques + step)", "raw_steps_per_s"),
                        (f"gym.make({args.env!r}).step", "env_steps_per_s")):  # fmt: skip
         print(f"{label:<42}{result[key]:>12,.0f}{1e6 / result[key]:>10.1f}")
-    print(f"env / raw rate: {result['ratio']:.2f}")
+    print(
+        f"env / raw rate: {result['ratio']:.2f} (fastest tenth of the chunks; "
+        f"median of the per-chunk ratios {result['ratio_median_chunk']:.2f})"
+    )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"env_id": args.env, **result}, indent=2) + "\n")
     print(f"wrote {args.out}")

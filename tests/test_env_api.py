@@ -118,10 +118,38 @@ def test_reset_with_seed_does_not_depend_on_earlier_episodes() -> None:
     )
 
 
+def test_returned_arrays_are_the_callers() -> None:
+    """The env steps in place, but what it returned never changes, and changing it is harmless."""
+    env = gym.make(FIG8)
+    obs, info = env.reset(seed=0)
+    kept, snapshots = [], []
+    for _ in range(30):
+        kept.append((obs, info))
+        snapshots.append((obs.copy(), {k: np.copy(v) for k, v in info.items()}))
+        obs, _, _, _, info = env.step(pd_volts(obs))
+    for (obs_k, info_k), (obs_s, info_s) in zip(kept, snapshots, strict=True):
+        np.testing.assert_array_equal(obs_k, obs_s)
+        for key in info_s:
+            np.testing.assert_array_equal(info_k[key], info_s[key], err_msg=key)
+    # scribbling over everything returned does not reach the simulation
+    reference = _rollout(gym.make(FIG8), seed=0, steps=40)
+    env = gym.make(FIG8)
+    obs, info = env.reset(seed=0)
+    for k in range(40):
+        action = pd_volts(obs)
+        obs, reward, _, _, info = env.step(action)
+        np.testing.assert_array_equal(obs, reference[k + 1][0])
+        assert reward == reference[k + 1][1]
+        for value in (obs, action, *info.values()):
+            if isinstance(value, np.ndarray):
+                value[...] = 99
+        obs = reference[k + 1][0].copy()
+
+
 def test_pickle_round_trip_continues_identically() -> None:
     env = gym.make(FIG8, payload_kg=0.2).unwrapped
     obs, _ = env.reset(seed=5)
-    for _ in range(250):
+    for _ in range(1000):  # the clone's encoder noise then runs past a block of draws
         obs, *_ = env.step(pd_volts(obs))
     env.set_payload(0.5)
     clone = pickle.loads(pickle.dumps(env))
@@ -235,9 +263,9 @@ def test_frame_skip_holds_the_action_and_averages_the_reward() -> None:
     for _ in range(5):
         action = pd_volts(obs_c)
         obs_c, r_c, *_ = coarse.step(action)
-        rewards = [fine.step(action)[1] for _ in range(10)]
-        obs_f = fine.unwrapped._get_obs(fine.unwrapped.reference.sample(fine.unwrapped._k))
-        np.testing.assert_array_equal(obs_c, obs_f)
+        fine_steps = [fine.step(action) for _ in range(10)]
+        rewards = [reward for _, reward, *_ in fine_steps]
+        np.testing.assert_array_equal(obs_c, fine_steps[-1][0])
         assert r_c == pytest.approx(np.mean(rewards), rel=1e-12)
     assert coarse.unwrapped.metadata["render_fps"] == 100
     assert A460Env.metadata["render_fps"] == 1000  # the class's dict is not mutated

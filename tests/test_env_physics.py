@@ -174,7 +174,7 @@ def test_encoders_quantise_and_differentiate() -> None:
 def test_reference_has_analytic_derivatives_and_starts_at_rest() -> None:
     kin = ArmKinematics()
     ref = build_reference(Figure8(), kin, Tc=8.0, dt=1e-3, lead_in=1.0)
-    rows = ref.all_rows
+    rows = ref.rows
     np.testing.assert_array_equal(rows[0, 3:9], 0.0)  # at rest, no acceleration
     qd_fd = np.gradient(rows[:, 0:3], 1e-3, axis=0)
     qdd_fd = np.gradient(rows[:, 3:6], 1e-3, axis=0)
@@ -213,3 +213,24 @@ def test_rigid_body_model_terms_add_up_to_eq1() -> None:
         v = model.volts(q, qd, qdd)
         m = A460_MOTOR
         np.testing.assert_allclose(m.N * m.Kt * (v - m.Ke * m.N * qd) / m.R, tau, atol=1e-10)
+
+
+def test_components_keep_their_state_in_given_storage() -> None:
+    block = np.zeros((6, 3))
+    plant = A460Plant(A460_MOTOR, 1e-3, state=block[0:2])
+    drive = MotorDrive(A460_MOTOR, 1e-3, current=block[2])
+    encoders = Encoders(A460_COUNTS_PER_REV, 0.0, 1e-3, reading=block[3:5])
+    q0 = np.array([0.1, 0.5, 1.0])
+    plant.reset(q0, np.zeros(3))
+    encoders.reset(q0, np.random.default_rng(0))
+    tau, _, _ = drive.step(np.array([5.0, 5.0, 5.0]), plant.qd)
+    plant.step(tau)
+    np.testing.assert_array_equal(block[0], plant.q)
+    assert block[1, 1] != 0.0 and block[2, 0] == drive.current[0] != 0.0
+    np.testing.assert_allclose(block[3], q0, atol=2 * np.pi / A460_COUNTS_PER_REV)
+    plant.close()
+    for bad in (np.zeros(2), np.zeros(3, dtype=np.float32), np.zeros((3, 2)).T[0]):
+        with pytest.raises(ValueError, match="current storage"):
+            MotorDrive(A460_MOTOR, 1e-3, current=bad)
+    with pytest.raises(ValueError, match="reading storage"):
+        Encoders(A460_COUNTS_PER_REV, 0.0, 1e-3, reading=np.zeros((3, 2)))

@@ -11,10 +11,10 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from crs_gym.kinematics import ArmKinematics
-from crs_gym.motor import A460_MOTOR, MotorDrive, MotorParams
+from crs_gym.motor import A460_MOTOR, MotorDrive, MotorParams, amplify_into, drive_step_into
 from crs_gym.plant import A460Plant
-from crs_gym.sensors import A460_COUNTS_PER_REV, Encoders
-from crs_gym.trajectory import Figure8, VerticalCircle, build_reference
+from crs_gym.sensors import A460_COUNTS_PER_REV, Encoders, read_into
+from crs_gym.trajectory import Figure8, VerticalCircle, build_reference, row_index
 
 DT = 1e-3
 PATHS = {"figure8": Figure8, "circle": VerticalCircle}
@@ -31,6 +31,17 @@ _QD_OBS_MAX = 10.0  # rad/s, bound of the measured velocity (a velocity register
 _QDD_D_MAX = 50.0  # rad/s^2, the largest desired acceleration a trajectory may ask for
 _HUMAN_RENDER_EVERY = 20  # 1 ms steps between GUI updates in render_mode="human" (50 Hz)
 _ERROR_SCALE = np.deg2rad(1.0)  # rad; a 1 deg error on one joint costs 1 per step
+# The env's memory: one (_MEM_ROWS, 3) float block, so the compiled step takes few arguments.
+# Rows 0-6 are the info arrays (copied out once a step): the plant's state q, qd, the tool
+# position and its target, the drive torque, volts and mean current; then the drive's and the
+# encoders' state, and constants copied in at construction (action scale, encoder parameters,
+# drive coefficients, and the reward, safety and observation constants of _score/_observe).
+_Q, _QD, _X, _X_D, _TAU, _VOLTS, _CURRENT, _I_DRIVE, _Q_MEAS, _QD_MEAS, _SCALE, _ENC = range(12)
+_N_INFO = 7
+_COEFFS = 12  # 11 rows: MotorDrive.coeffs
+_CONSTS = 23  # 16 rows: see _score and _observe
+_MEM_ROWS = 39
+_CLIPPED, _LIMITED = range(2)  # rows of the flag block
 
 
 class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
@@ -180,7 +191,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
         kin = ArmKinematics()
         self.reference = build_reference(path, kin, Tc, DT, lead_in)
-        if np.abs(self.reference.all_rows[:, 6:9]).max() > _QDD_D_MAX:
+        if np.abs(self.reference.rows[:, 6:9]).max() > _QDD_D_MAX:
             raise ValueError(
                 f"the trajectory needs joint accelerations above {_QDD_D_MAX} rad/s^2: "
                 "choose a longer Tc"
@@ -188,15 +199,18 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.Tc = float(Tc)
         self.joint_lower, self.joint_upper = kin.lower, kin.upper
 
-        self.plant = A460Plant(self.motor, DT, gui=render_mode == "human")
-        self.drive = MotorDrive(self.motor, DT)
-        self.encoders = Encoders(A460_COUNTS_PER_REV, sensor_noise, DT)
+        mem = self._mem = np.zeros((_MEM_ROWS, 3))
+        self.plant = A460Plant(self.motor, DT, gui=render_mode == "human", state=mem[_Q : _QD + 1])
+        self.drive = MotorDrive(self.motor, DT, current=mem[_I_DRIVE])
+        self.encoders = Encoders(
+            A460_COUNTS_PER_REV, sensor_noise, DT, reading=mem[_Q_MEAS : _QD_MEAS + 1]
+        )
         self._payload_default = float(payload_kg)
         self.plant.set_payload(self._payload_default)
 
         self.normalize_action = bool(normalize_action)
-        self._action_scale = self.motor.V_max if normalize_action else np.ones(3)
-        a_max = (self.motor.V_max / self._action_scale).astype(np.float32)
+        mem[_SCALE] = self.motor.V_max if normalize_action else 1.0
+        a_max = (self.motor.V_max / mem[_SCALE]).astype(np.float32)
         self.action_space = spaces.Box(-a_max, a_max, dtype=np.float32)
         pi = np.float32(np.pi)
         lo = np.concatenate(
@@ -220,19 +234,33 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.observation_space = spaces.Box(
             lo.astype(np.float32), hi.astype(np.float32), dtype=np.float32
         )
-        self._obs_low, self._obs_high = self.observation_space.low, self.observation_space.high
-        self._safety = np.stack(
-            [self.joint_lower, self.joint_upper, np.full(3, self.max_joint_speed)]
+        mem[_ENC] = self.encoders.params
+        mem[_COEFFS:_CONSTS] = self.drive.coeffs
+        mem[_CONSTS:] = np.vstack(
+            [
+                self.motor.V_max,
+                [weights[0], weights[1], 0.0],
+                self.joint_lower,
+                self.joint_upper,
+                np.full(3, self.max_joint_speed),
+                [kin.shoulder_height, kin.upper_arm, kin.forearm],
+                self.observation_space.low.reshape(5, 3),
+                self.observation_space.high.reshape(5, 3),
+            ]
         )
-        self._geometry = np.array([kin.shoulder_height, kin.upper_arm, kin.forearm])
+        # Written in place every step and copied out for the caller (observation, info), so
+        # nothing the caller holds changes later.
+        self._info_rows = mem[:_N_INFO]
+        self._flags = np.zeros((2, 3), dtype=np.bool_)
+        self._tau = mem[_TAU]
+        self._obs = np.zeros(15, dtype=np.float32)
+        self._rows, self._n_lead = self.reference.rows, self.reference.n_lead
         self._k = 0
         self._end_step = (
             None
             if self.n_cycles is None
             else self.reference.n_lead + self.n_cycles * self.reference.n_cycle
         )
-        self._q_meas = np.zeros(3)
-        self._qd_meas = np.zeros(3)
         self._markers: list[int] = []
 
     # ------------------------------------------------------------------ episode
@@ -252,75 +280,67 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             q0 += self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, 3)
         self.plant.reset(q0, np.zeros(3))
         self.drive.reset()
-        self._q_meas = self.encoders.reset(q0, self.np_random)
-        self._qd_meas = np.zeros(3)
+        self.encoders.reset(q0, self.np_random)
         ref = self.reference.sample(0)
-        zeros = np.zeros(3)
-        x = self.plant.tool_position()
-        info = self._get_info(ref, x, zeros, zeros, zeros, np.zeros(3, bool), np.zeros(3, bool))
+        mem = self._mem
+        mem[_X:_I_DRIVE] = 0.0
+        self._flags[:] = False
+        mem[_X], mem[_X_D] = self.plant.tool_position(), ref[9:12]
+        _observe(self.encoders.reading, ref, mem[_CONSTS:], self._obs)
         if self.render_mode == "human":
             self.render()
-        return self._get_obs(ref), info
+        return self._obs.copy(), self._get_info()
 
     def step(
         self, action: NDArray[np.float32]
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """Hold the voltages ``action`` for ``frame_skip`` steps of 1 ms."""
-        volts, clipped = self.drive.amplify(self._check_action(action), self._action_scale)
+        # Runs once per millisecond of simulated time: locals instead of attribute lookups, and
+        # all the arithmetic in two compiled calls around the physics (see _actuate, _sense).
+        if not (type(action) is np.ndarray and action.shape == (3,) and action.dtype.kind == "f"):
+            action = self._check_action(action)  # converts, or raises for a wrong shape
+        mem, flags, obs = self._mem, self._flags, self._obs
+        if not _actuate(action, mem, flags):
+            raise ValueError(f"action {action.tolist()} must be finite voltages (V)")
+        plant, encoders, rng, tau = self.plant, self.encoders, self.np_random, self._tau
+        rows, n_lead = self._rows, self._n_lead
         reward = 0.0
-        violation = 0
-        steps_done = 0
-        w_track, w_effort = self.reward_weights
-        for _ in range(self.frame_skip):
-            steps_done += 1
-            tau, current, limited = self.drive.step(volts, self.plant.qd)
-            self.plant.step(tau)
-            self._k += 1
-            self._q_meas, self._qd_meas = self.encoders.read(self.plant.q, self.np_random)
-            ref = self.reference.sample(self._k)
-            r, violation, x = _score(
-                ref,
-                self._q_meas,
-                volts,
-                self.motor.V_max,
-                w_track,
-                w_effort,
-                self.plant.q,
-                self.plant.qd,
-                self._safety,
-                self._geometry,
-            )
+        k = self._k
+        k_end = k + self.frame_skip
+        while True:
+            plant.step(tau)
+            k += 1
+            r, violation = _sense(mem, encoders.draw(rng), rows, k, n_lead, obs)
             reward += r
-            if violation:
+            if violation or k == k_end:
                 break
-        termination = self._describe_violation(violation) if violation else None
-        info = self._get_info(ref, x, volts, tau, current, clipped, limited)
-        terminated = termination is not None
+            _drive(mem, flags)  # the held volts again
+        steps_done = k - self._k
+        self._k = k
+        info = self._get_info()
+        terminated = violation != 0
         if terminated:
-            info["termination"] = termination
+            info["termination"] = self._describe_violation(violation)
         truncated = self._end_step is not None and self._k >= self._end_step and not terminated
         if self.render_mode == "human" and self._k % _HUMAN_RENDER_EVERY < self.frame_skip:
             self.render()
-        return self._get_obs(ref), reward / steps_done, terminated, truncated, info
+        return obs.copy(), reward / steps_done, terminated, truncated, info
 
     def set_payload(self, kg: float) -> None:
         """Change the tool payload now, mid-episode included (the nominal model is not told)."""
         self.plant.set_payload(kg)
 
     # ------------------------------------------------------------------ parts
-    def _check_action(self, action: NDArray[np.float32]) -> NDArray[np.float64]:
+    def _check_action(self, action: Any) -> NDArray[np.float64]:
         try:
-            volts = np.asarray(action, dtype=np.float64)
+            action = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError) as err:
             raise ValueError(f"action {action!r} must be 3 motor voltages (V)") from err
-        if volts.shape != (3,):
+        if action.shape != (3,):
             raise ValueError(
-                f"action must have shape (3,) (volts per joint), got shape {volts.shape}"
+                f"action must have shape (3,) (volts per joint), got shape {action.shape}"
             )
-        return volts  # finiteness is checked by the amplifier, in the same pass as clipping
-
-    def _get_obs(self, ref: NDArray[np.float64]) -> NDArray[np.float32]:
-        return _observe(self._q_meas, self._qd_meas, ref, self._obs_low, self._obs_high)
+        return action  # finiteness is checked by the amplifier, in the same pass as clipping
 
     def _describe_violation(self, violation: int) -> str:
         q, qd = self.plant.q, self.plant.qd
@@ -335,29 +355,22 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             f"overspeed: joint {j + 1} at {qd[j]:.2f} rad/s, limit {self.max_joint_speed:.2f} rad/s"
         )
 
-    def _get_info(
-        self,
-        ref: NDArray[np.float64],
-        x: NDArray[np.float64],
-        volts: NDArray[np.float64],
-        tau: NDArray[np.float64],
-        current: NDArray[np.float64],
-        clipped: NDArray[np.bool_],
-        limited: NDArray[np.bool_],
-    ) -> dict[str, Any]:
+    def _get_info(self) -> dict[str, Any]:
+        sig, flags = self._info_rows.copy(), self._flags.copy()
+        k = self._k
         return {
-            "time": self._k * DT,
-            "step": self._k,
-            "cycle": self.reference.cycle_index(self._k),
-            "q": self.plant.q,  # the plant makes new arrays every step: no copy needed
-            "qd": self.plant.qd,
-            "x": x,
-            "x_d": ref[9:12].copy(),
-            "tau": tau,
-            "volts": volts,
-            "current": current,
-            "volts_clipped": clipped,
-            "current_limited": limited,
+            "time": k * DT,
+            "step": k,
+            "cycle": self.reference.cycle_index(k),
+            "q": sig[_Q],
+            "qd": sig[_QD],
+            "x": sig[_X],
+            "x_d": sig[_X_D],
+            "tau": sig[_TAU],
+            "volts": sig[_VOLTS],
+            "current": sig[_CURRENT],
+            "volts_clipped": flags[_CLIPPED],
+            "current_limited": flags[_LIMITED],
             "payload_kg": self.plant.payload_kg,
         }
 
@@ -390,12 +403,10 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         return {
             "kwargs": self._init_kwargs,
             "k": self._k,
-            "q": self.plant.q,  # the plant makes new arrays every step: no copy needed
-            "qd": self.plant.qd,
+            "q": self.plant.q.copy(),
+            "qd": self.plant.qd.copy(),
             "current": self.drive.current.copy(),
-            "q_prev": None if self.encoders.q_prev is None else self.encoders.q_prev.copy(),
-            "q_meas": self._q_meas.copy(),
-            "qd_meas": self._qd_meas.copy(),
+            "encoders": self.encoders.get_state(),
             "payload_kg": self.plant.payload_kg,
             "payload_default": self._payload_default,
             "rng": rng,
@@ -408,57 +419,98 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.plant.set_payload(state["payload_kg"])
         self._payload_default = state["payload_default"]
         self.drive.reset(state["current"])
-        self.encoders.q_prev = state["q_prev"]
-        self._q_meas, self._qd_meas = state["q_meas"], state["qd_meas"]
+        self.encoders.set_state(state["encoders"])
         if state["rng"] is not None:
             self._np_random = np.random.Generator(np.random.PCG64())
             self._np_random.bit_generator.state = state["rng"]
 
 
 @numba.njit(cache=True)
-def _observe(q_meas, qd_meas, ref, low, high):  # pragma: no cover - compiled
-    """The flat float32 observation (layout :data:`OBS_SLICES`), clipped to its bounds."""
-    obs = np.empty(15, dtype=np.float32)
-    for j in range(3):
-        obs[j] = q_meas[j]
-        obs[3 + j] = qd_meas[j]
-    for j in range(9):
-        obs[6 + j] = ref[j]
-    for j in range(15):
-        obs[j] = min(max(obs[j], low[j]), high[j])
-    return obs
+def _actuate(action, mem, flags):  # pragma: no cover - compiled
+    """The amplifier's volts and clip flags for ``action`` and the first drive period at them;
+    False, with nothing changed, for a non-finite action."""
+    coeffs = mem[_COEFFS:_CONSTS]
+    if not amplify_into(action, mem[_SCALE], coeffs, mem[_VOLTS], flags[_CLIPPED]):
+        return False
+    _drive(mem, flags)
+    return True
 
 
 @numba.njit(cache=True)
-def _score(
-    ref, q_meas, volts, v_max, w_track, w_effort, q, qd, safety, geometry
-):  # pragma: no cover
-    """Reward of one 1 ms step (see the class docstring), the first safety violation, tool position.
+def _drive(mem, flags):  # pragma: no cover - compiled
+    """One drive period at the held volts: torque, mean current and current-limit flags."""
+    drive_step_into(
+        mem[_VOLTS],
+        mem[_QD],
+        mem[_I_DRIVE],
+        mem[_COEFFS:_CONSTS],
+        mem[_TAU],
+        mem[_CURRENT],
+        flags[_LIMITED],
+    )
 
-    The violation code is 0 for none, ``j + 1`` for joint ``j`` beyond a limit and ``-(j + 1)``
-    for joint ``j`` over the speed limit. The tool position is the closed-form forward kinematics
-    of :class:`~crs_gym.kinematics.ArmKinematics` (``geometry`` = shoulder height, upper arm,
-    forearm), which the tests check against PyBullet's link state.
+
+@numba.njit(cache=True)
+def _sense(mem, normal, rows, k, n_lead, obs):  # pragma: no cover - compiled
+    """Everything after physics step ``k``, in one compiled call: the encoder reading (with
+    noise ``normal``), the reward and safety check (:func:`_score`) against the reference row
+    of step ``k``, the tool position and target for ``info``, and the observation. Returns the
+    step's reward and violation code."""
+    ref = rows[row_index(k, n_lead, rows.shape[0])]
+    reading = mem[_Q_MEAS : _QD_MEAS + 1]
+    read_into(mem[_Q], normal, mem[_ENC], reading)
+    mem[_X_D] = ref[9:12]
+    consts = mem[_CONSTS:]
+    reward, violation = _score(ref, reading[0], mem[_VOLTS], mem[_Q : _QD + 1], consts, mem[_X])
+    _observe(reading, ref, consts, obs)
+    return reward, violation
+
+
+@numba.njit(cache=True)
+def _observe(reading, ref, consts, obs):  # pragma: no cover - compiled
+    """The flat float32 observation (layout :data:`OBS_SLICES`) from the encoders' ``reading``
+    and the reference row, clipped to its bounds: rows 6-10 (low) and 11-15 (high) of
+    ``consts``, three entries a row."""
+    for j in range(3):
+        obs[j] = reading[0, j]
+        obs[3 + j] = reading[1, j]
+    for j in range(9):
+        obs[6 + j] = ref[j]
+    for j in range(15):
+        lo, hi = consts[6 + j // 3, j % 3], consts[11 + j // 3, j % 3]
+        obs[j] = min(max(obs[j], lo), hi)
+
+
+@numba.njit(cache=True)
+def _score(ref, q_meas, volts, state, params, x):  # pragma: no cover - compiled
+    """Reward of one 1 ms step (see the class docstring) and the first safety violation; writes
+    the tool position into ``x``.
+
+    ``params`` rows: supply volts, ``(w_track, w_effort, -)``, lower and upper joint limits,
+    speed limit, geometry (shoulder height, upper arm, forearm); later rows are not read. The
+    violation code is 0 for none, ``j + 1`` for joint ``j`` beyond a limit and ``-(j + 1)`` for
+    joint ``j`` over the speed limit. The tool position is the closed-form forward kinematics of
+    :class:`~crs_gym.kinematics.ArmKinematics`, which the tests check against PyBullet.
     """
+    q, qd = state[0], state[1]
     track = 0.0
     effort = 0.0
     for j in range(3):
         e = (ref[j] - q_meas[j]) / _ERROR_SCALE
-        u = volts[j] / v_max[j]
+        u = volts[j] / params[0, j]
         track += e * e
         effort += u * u
     violation = 0
     for j in range(3):
-        if q[j] < safety[0, j] or q[j] > safety[1, j]:
+        if q[j] < params[2, j] or q[j] > params[3, j]:
             violation = j + 1
             break
-        if abs(qd[j]) > safety[2, j]:
+        if abs(qd[j]) > params[4, j]:
             violation = -(j + 1)
             break
-    h, l2, l3 = geometry[0], geometry[1], geometry[2]
+    h, l2, l3 = params[5, 0], params[5, 1], params[5, 2]
     reach = l2 * np.sin(q[1]) + l3 * np.sin(q[1] + q[2])
-    x = np.empty(3)
     x[0] = reach * np.cos(q[0])
     x[1] = reach * np.sin(q[0])
     x[2] = h + l2 * np.cos(q[1]) + l3 * np.cos(q[1] + q[2])
-    return -(w_track * track + w_effort * effort), violation, x
+    return -(params[1, 0] * track + params[1, 1] * effort), violation
