@@ -26,6 +26,6 @@ ENV_IDS: list[str] = list(_ENVS)
 
 for _env_id, _kwargs in _ENVS.items():
     if _env_id not in gym.registry:
-        gym.register(id=_env_id, entry_point="crs_gym.envs.a460:A460Env", kwargs=_kwargs)
+        gym.register(id=_env_id, entry_point="crs_gym.envs.a460:make_a460", kwargs=_kwargs)
 
 __all__ = ["ENV_IDS", "OBS_SLICES", "A460Env"]

@@ -60,10 +60,11 @@ class _RawLoop:
 
 
 class _EnvLoop:
-    """``env.step`` through ``gym.make`` at the voltage that holds ``tau_hold`` at rest."""
+    """``env.step`` through ``gym.make`` (default kwargs: one-cycle episodes in a
+    ``TimeLimit``, reset when one ends) at the voltage that holds ``tau_hold`` at rest."""
 
     def __init__(self, env_id: str, tau_hold: list[float]) -> None:
-        self.env = gym.make(env_id, n_cycles=None)
+        self.env = gym.make(env_id)
         self.env.reset(seed=0)
         m = self.env.unwrapped.motor
         self.action = (m.R * np.asarray(tau_hold) / (m.N * m.Kt)).astype(np.float32)
@@ -73,8 +74,10 @@ class _EnvLoop:
         step, action = self.env.step, self.action
         for _ in range(steps):
             _, _, terminated, truncated, _ = step(action)
-            if terminated or truncated:
+            if terminated:
                 raise RuntimeError("the benchmark's holding voltage let the arm fall")
+            if truncated:
+                self.env.reset()
 
     def close(self) -> None:
         self.env.close()

@@ -226,6 +226,13 @@ def test_truncation_after_n_cycles_only() -> None:
         if truncated:
             break
     assert steps == 650 and info["step"] == 6500 and info["cycle"] == 2
+    # the truncation is gym.make's TimeLimit of the env's own length; the bare class never ends
+    bare = A460Env(Tc=3.0, lead_in=0.5, n_cycles=2, frame_skip=10)
+    assert bare.max_episode_steps == 650
+    obs, _ = bare.reset(seed=0)
+    for _ in range(700):
+        obs, _, terminated, truncated, _ = bare.step(pd_volts(obs))
+        assert not (terminated or truncated)
 
 
 def test_endless_episode_and_time_limit_on_top() -> None:

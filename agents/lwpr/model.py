@@ -13,6 +13,7 @@ from agents.lwpr.params import LWPRParams, metric_arrays, norm_vector
 from agents.lwpr.prior import PriorFn, PriorJacobianFn, linearise
 
 _INITIAL_CAPACITY = 16
+_FLOAT64 = np.dtype(np.float64)
 
 
 class LWPR:
@@ -264,6 +265,13 @@ class LWPR:
     # ------------------------------------------------------------------ internals
     @staticmethod
     def _vector(v: Any, size: int, name: str) -> np.ndarray:
+        if (
+            type(v) is np.ndarray
+            and v.dtype is _FLOAT64
+            and v.shape == (size,)
+            and v.flags.c_contiguous
+        ):
+            return v  # the per-sample hot path: nothing to convert
         a = np.ascontiguousarray(v, dtype=np.float64)
         if a.shape != (size,):
             raise ValueError(f"{name} has shape {a.shape}, expected ({size},)")

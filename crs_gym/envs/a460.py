@@ -8,6 +8,7 @@ import gymnasium as gym
 import numba
 import numpy as np
 from gymnasium import spaces
+from gymnasium.wrappers import TimeLimit
 from numpy.typing import NDArray
 
 from crs_gym.kinematics import ArmKinematics
@@ -85,10 +86,12 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     ## Episode end
     ``terminated`` on a safety violation: a joint beyond its limit or faster than
-    ``max_joint_speed``; ``info["termination"]`` says which. ``truncated`` once ``n_cycles``
-    cycles are complete (``n_cycles=None``: never). The env ends its own episodes here, instead
-    of a registered ``TimeLimit``, because the length depends on ``Tc``, ``lead_in`` and
-    ``frame_skip``; ``gym.make(..., max_episode_steps=N)`` still adds a ``TimeLimit`` on top.
+    ``max_joint_speed``; ``info["termination"]`` says which. ``truncated`` only from a
+    ``TimeLimit``: ``gym.make`` wraps the env in one of :attr:`max_episode_steps` steps, the
+    lead-in and ``n_cycles`` cycles, a length that depends on ``Tc``, ``lead_in`` and
+    ``frame_skip`` (:func:`make_a460`); ``n_cycles=None`` gives an endless episode.
+    ``gym.make(..., max_episode_steps=N)`` adds a further ``TimeLimit``. The class made
+    directly never truncates: wrap it in ``TimeLimit(env, env.max_episode_steps)``.
 
     ## Info
     | key | meaning |
@@ -256,11 +259,6 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._obs = np.zeros(15, dtype=np.float32)
         self._rows, self._n_lead = self.reference.rows, self.reference.n_lead
         self._k = 0
-        self._end_step = (
-            None
-            if self.n_cycles is None
-            else self.reference.n_lead + self.n_cycles * self.reference.n_cycle
-        )
         self._markers: list[int] = []
 
     # ------------------------------------------------------------------ episode
@@ -321,10 +319,17 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         terminated = violation != 0
         if terminated:
             info["termination"] = self._describe_violation(violation)
-        truncated = self._end_step is not None and self._k >= self._end_step and not terminated
         if self.render_mode == "human" and self._k % _HUMAN_RENDER_EVERY < self.frame_skip:
             self.render()
-        return obs.copy(), reward / steps_done, terminated, truncated, info
+        return obs.copy(), reward / steps_done, terminated, False, info
+
+    @property
+    def max_episode_steps(self) -> int | None:
+        """Steps (actions) of the lead-in and ``n_cycles`` cycles; None for an endless episode."""
+        if self.n_cycles is None:
+            return None
+        ms = self.reference.n_lead + self.n_cycles * self.reference.n_cycle
+        return -(-ms // self.frame_skip)  # the last action may run past the end
 
     def set_payload(self, kg: float) -> None:
         """Change the tool payload now, mid-episode included (the nominal model is not told)."""
@@ -514,3 +519,14 @@ def _score(ref, q_meas, volts, state, params, x):  # pragma: no cover - compiled
     x[1] = reach * np.sin(q[0])
     x[2] = h + l2 * np.cos(q[1]) + l3 * np.cos(q[1] + q[2])
     return -(params[1, 0] * track + params[1, 1] * effort), violation
+
+
+def make_a460(**kwargs: Any) -> gym.Env[NDArray[np.float32], NDArray[np.float32]]:
+    """The registered ids' entry point: an :class:`A460Env` in a ``TimeLimit`` of its
+    :attr:`~A460Env.max_episode_steps` (none for ``n_cycles=None``). ``kwargs`` go to the env."""
+    env = A460Env(**kwargs)
+    steps = env.max_episode_steps
+    return env if steps is None else TimeLimit(env, max_episode_steps=steps)
+
+
+make_a460.metadata = A460Env.metadata  # gym.make reads the render modes from the entry point

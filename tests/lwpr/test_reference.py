@@ -82,19 +82,21 @@ def test_cross2d_all_seeds() -> None:
 
 
 # Measured mean nMSE over seeds 0-2 (reference: cross20d 0.0115, cross25d 0.0506 over 10 seeds):
-# with the C code's pruning rule cross20d 0.0109 and cross25d 0.0687 (identical to the C library
-# on these seeds); with the paper's rule cross20d 0.128 (seed 1 collapses to 0.35 after ~1000
-# prunings; the 0.02 target is NOT met) and cross25d 0.095. Thresholds sit just above these.
+# with the C code's pruning rule cross20d 0.0109 and cross25d 0.0687; with the paper's rule and the
+# reference's w_prune = 0.7 cross20d 0.128 (seed 1 collapses to 0.35 through ~1000 prunings, most
+# of them removing the RF that had seen more data) and cross25d 0.095; with the paper's rule and
+# w_prune = 0.9 (the authors' Matlab default) cross20d 0.0144. The 20-D rows check the issue's
+# target (0.02); the 25-D rows are regression bounds just above the measured means.
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    ("name", "max_nmse", "prune"),
+    ("name", "max_nmse", "overrides"),
     [
-        ("cross20d", 0.02, "larger"),
-        ("cross20d", 0.15, "smaller"),
-        ("cross25d", 0.075, "larger"),
-        ("cross25d", 0.11, "smaller"),
+        ("cross20d", 0.02, {"prune": "larger"}),
+        ("cross20d", 0.02, {"prune": "smaller", "w_prune": 0.9}),
+        ("cross25d", 0.075, {"prune": "larger"}),
+        ("cross25d", 0.11, {"prune": "smaller"}),
     ],
 )
-def test_high_dimensional_cross(name: str, max_nmse: float, prune: str) -> None:
-    errs = [run_reference(name, s, prune=prune)[1] for s in range(3)]
+def test_high_dimensional_cross(name: str, max_nmse: float, overrides: dict) -> None:
+    errs = [run_reference(name, s, **overrides)[1] for s in range(3)]
     assert np.mean(errs) <= max_nmse
