@@ -25,6 +25,7 @@ from agents.lwpr.rf import (
     ALPHA,
     BETA,
     BETA0,
+    KERNEL_GAUSSIAN,
     LAMBDA,
     MEAN_X,
     N_DATA,
@@ -36,6 +37,7 @@ from agents.lwpr.rf import (
     PRM_FINAL_LAMBDA,
     PRM_KERNEL,
     PRM_MAX_RFS,
+    PRM_META,
     PRM_PRUNE_LARGER,
     PRM_TAU_LAMBDA,
     PRM_UPDATE_D,
@@ -112,12 +114,12 @@ def _normalised(x, norm_in, ws):
     return xn
 
 
-@njit(cache=True, error_model="numpy")
-def _update_output(Fd, nk, off, n, xn, yn, prm, ws):
-    """Update all RFs of one output; returns (prediction, w_max, ind_max, w_sec, ind_sec)."""
-    diag = prm[PRM_DIAG_ONLY] != 0.0
-    kernel = int(prm[PRM_KERNEL])
-    upd_d = prm[PRM_UPDATE_D] != 0.0
+@njit(cache=True, error_model="numpy", inline="always")
+def _update_output(Fd, nk, off, n, xn, yn, prm, ws, diag, kernel, upd_d, meta):
+    """Update all RFs of one output; returns (prediction, w_max, ind_max, w_sec, ind_sec).
+
+    ``diag``, ``kernel``, ``upd_d`` and ``meta`` are the model's flags, passed as constants by
+    :func:`_update_specialised`."""
     tau = prm[PRM_TAU_LAMBDA]
     fin = prm[PRM_FINAL_LAMBDA]
     # lighter RFs are neither updated nor candidates for templates or pruning
@@ -164,7 +166,9 @@ def _update_output(Fd, nk, off, n, xn, yn, prm, ws):
             yp += w * yp_k
             sum_w += w
         if upd_d:
-            update_distance_metric(Fd, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws)
+            update_distance_metric(
+                Fd, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws, diag, meta
+            )
         check_add_projection(Fd, k, off, n, prm)
         ond = off[N_DATA]
         olam = off[LAMBDA]
@@ -183,6 +187,26 @@ def _trace_d(Fd, k, off, n, diag):
     for i in range(n):
         t += Fd[k, off[D] + (i if diag else i * n + i)]
     return t
+
+
+@njit(cache=True, error_model="numpy")
+def _update_specialised(Fd, nk, off, n, xn, yn, prm, ws):
+    """:func:`_update_output` with the model's flags as constants for the Gaussian kernel's
+    cases, so the compiler drops their branches from the per-RF work (as for prediction)."""
+    diag = prm[PRM_DIAG_ONLY] != 0.0
+    kernel = int(prm[PRM_KERNEL])
+    upd_d = prm[PRM_UPDATE_D] != 0.0
+    meta = prm[PRM_META] != 0.0
+    g = KERNEL_GAUSSIAN
+    if kernel == g and upd_d:
+        if diag:
+            if meta:
+                return _update_output(Fd, nk, off, n, xn, yn, prm, ws, True, g, True, True)
+            return _update_output(Fd, nk, off, n, xn, yn, prm, ws, True, g, True, False)
+        if meta:
+            return _update_output(Fd, nk, off, n, xn, yn, prm, ws, False, g, True, True)
+        return _update_output(Fd, nk, off, n, xn, yn, prm, ws, False, g, True, False)
+    return _update_output(Fd, nk, off, n, xn, yn, prm, ws, diag, kernel, upd_d, meta)
 
 
 @njit(cache=True, error_model="numpy")
@@ -217,7 +241,7 @@ def update(F, ints, reals, x, y, ws, yp_out):
     for d in range(y.shape[0]):
         yn = y[d] / norm_out[d]
         nk = counts[0, d]
-        yp, w_max, ind_max, w_sec, ind_sec = _update_output(F[d], nk, off, n, xn, yn, prm, ws)
+        yp, w_max, ind_max, w_sec, ind_sec = _update_specialised(F[d], nk, off, n, xn, yn, prm, ws)
         yp_out[d] = yp * norm_out[d]
         if w_max <= w_gen:
             if max_rfs < 0.0 or nk < max_rfs:
@@ -262,7 +286,7 @@ def update(F, ints, reals, x, y, ws, yp_out):
     return most
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
     """Prediction (11) of one output with its confidence (predictive standard deviation)."""
     xc = ws[WS_XMZ]
@@ -309,6 +333,21 @@ def _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
 
 
 @njit(cache=True, error_model="numpy")
+def _predict_specialised(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
+    """:func:`_predict_output` with the flags of the Gaussian kernel's four cases as constants:
+    the compiler then drops their branches from the per-RF loop, which halves its time."""
+    if kernel == KERNEL_GAUSSIAN:
+        if diag:
+            if with_conf:
+                return _predict_output(Fd, nk, off, n, xn, cutoff, True, KERNEL_GAUSSIAN, True, ws)
+            return _predict_output(Fd, nk, off, n, xn, cutoff, True, KERNEL_GAUSSIAN, False, ws)
+        if with_conf:
+            return _predict_output(Fd, nk, off, n, xn, cutoff, False, KERNEL_GAUSSIAN, True, ws)
+        return _predict_output(Fd, nk, off, n, xn, cutoff, False, KERNEL_GAUSSIAN, False, ws)
+    return _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws)
+
+
+@njit(cache=True, error_model="numpy")
 def predict(F, ints, reals, x, with_conf, ws, out):
     """Prediction of all outputs at ``x`` into ``out[0]``, confidence into ``out[1]``;
     returns ``ERR_X`` if x is not finite, else 0."""
@@ -322,7 +361,9 @@ def predict(F, ints, reals, x, with_conf, ws, out):
     diag = prm[PRM_DIAG_ONLY] != 0.0
     kernel = int(prm[PRM_KERNEL])
     for d in range(n_out):
-        y, c = _predict_output(F[d], counts[0, d], off, n, xn, cutoff, diag, kernel, with_conf, ws)
+        y, c = _predict_specialised(
+            F[d], counts[0, d], off, n, xn, cutoff, diag, kernel, with_conf, ws
+        )
         out[0, d] = y * norm_out[d]
         out[1, d] = c * norm_out[d]
     return 0

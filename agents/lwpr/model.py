@@ -52,7 +52,7 @@ class LWPR:
 
     The numerical work runs in numba kernels (:mod:`agents.lwpr.kernels`) over packed arrays,
     so one ``update`` or ``predict`` is one compiled call. They are compiled once per
-    installation (tens of seconds) and then loaded from numba's cache (well under a second
+    installation (about a minute) and then loaded from numba's cache (well under a second
     per process). A model owns one scratch workspace: do not share it between threads.
 
     :param n_in: input dimension

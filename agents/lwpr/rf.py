@@ -239,7 +239,7 @@ def update_regression(F, k, off, n, x, y, w, xres, yres, e_cv, ytarget, xu, s):
     return ypred + F[k, off[BETA0]], e_cv_r, e
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _dist_derivatives(
     F, k, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2, dwdm, dj2dm, ddwdmdm, ddj2dmdm
 ):
@@ -276,7 +276,7 @@ def _dist_derivatives(
                 ddj2dmdm[ij] = 2.0 * pen2 * (F[k, od + m * n + m] + sum_aux1)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _step_entry(F, k, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m):
     """Gradient step (12) on one entry of M; with meta learning the incremental
     delta-bar-delta rule (Sutton 1992) adapts its rate. A step larger than a tenth of the
@@ -298,9 +298,12 @@ def _step_entry(F, k, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m)
         F[k, off[M] + ij] -= delta
 
 
-@njit(cache=True, error_model="numpy")
-def update_distance_metric(F, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws):
+@njit(cache=True, error_model="numpy", inline="always")
+def update_distance_metric(F, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws, diag, meta):
     """Stochastic gradient step (12) on M (D = M^T M) for the penalised leave-one-out cost (13).
+
+    ``diag`` and ``meta`` are the model's ``diag_only`` and ``meta`` flags (arguments, so that
+    a caller passing constants gets a copy without their branches).
 
     The leave-one-out cost uses the PLS sufficient statistics (Vijayakumar et al. 2005,
     appendix); the penalty is ``penalty / n * sum(D_ij^2)``. The step is scaled by the
@@ -308,8 +311,6 @@ def update_distance_metric(F, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws)
     Returns that multiplier.
     """
     nreg = int(F[k, off[N_REG]])
-    diag = prm[PRM_DIAG_ONLY] != 0.0
-    meta = prm[PRM_META] != 0.0
     olam, ond, os_, oss2 = off[LAMBDA], off[N_DATA], off[S], off[SSS2]
     oh, or_ = off[H], off[R]
     lam0 = F[k, olam]
@@ -391,7 +392,7 @@ def update_distance_metric(F, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws)
     return trans_mul
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def metric_from_factor(F, k, off, n, diag):
     """D = M^T M from the upper-triangular M."""
     om = off[M]
