@@ -167,20 +167,6 @@ class MotorDrive:
         """Set the armature currents (A); zero by default."""
         self.current[:] = 0.0 if current is None else current
 
-    def amplify(
-        self, command: NDArray[np.float64], scale: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-        """The amplifier's output for ``command * scale`` volts: clipped to the supply.
-
-        :return: applied volts and which joints were clipped.
-        :raises ValueError: for a NaN or infinite command (nothing is changed).
-        """
-        n = self.params.n_joints
-        volts, clipped = np.empty(n), np.zeros(n, dtype=np.bool_)
-        if not amplify_into(command, scale, self.coeffs, volts, clipped):
-            raise ValueError(f"action {np.asarray(command).tolist()} must be finite voltages (V)")
-        return volts, clipped
-
     def step(
         self, volts: NDArray[np.float64], qd: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
@@ -197,8 +183,9 @@ class MotorDrive:
 
 @numba.njit(cache=True)
 def amplify_into(command, scale, coeffs, volts, clipped):  # pragma: no cover - compiled
-    """Supply clipping of :meth:`MotorDrive.amplify` into ``volts`` and ``clipped``; ``coeffs``
-    is :attr:`MotorDrive.coeffs`. Returns False, with nothing written, for a NaN/inf input.
+    """The amplifier: ``command * scale`` volts clipped to the supply, into ``volts``, with
+    ``clipped`` saying where; ``coeffs`` is :attr:`MotorDrive.coeffs`. Returns False, with
+    nothing written, for a NaN/inf input.
     """
     n = volts.shape[0]
     v_max = coeffs[-1]

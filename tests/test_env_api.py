@@ -198,6 +198,21 @@ def test_actions_beyond_the_supply_are_clipped_and_reported() -> None:
     np.testing.assert_array_equal(info["volts_clipped"], [True, False, True])
 
 
+def test_actions_of_any_numeric_type_give_the_same_step() -> None:
+    steps = []
+    for action in (np.array([3.0, -2.0, 1.0]), np.array([3, -2, 1]), [3, -2, 1.0],
+                   np.array([3.0, -2.0, 1.0], dtype=np.float16),
+                   np.array([3.0, -2.0, 1.0], dtype=">f8"),
+                   np.array([3.0, -2.0, 1.0], dtype=np.float32)):  # fmt: skip
+        env = gym.make(FIG8)
+        env.reset(seed=0)
+        steps.append(env.step(action))
+    for obs, reward, _, _, info in steps[1:]:
+        np.testing.assert_array_equal(obs, steps[0][0])
+        np.testing.assert_array_equal(info["volts"], [3.0, -2.0, 1.0])
+        assert reward == steps[0][1]
+
+
 @pytest.mark.parametrize(
     "action, message",
     [

@@ -43,6 +43,8 @@ _COEFFS = 12  # 11 rows: MotorDrive.coeffs
 _CONSTS = 23  # 16 rows: see _score and _observe
 _MEM_ROWS = 39
 _CLIPPED, _LIMITED = range(2)  # rows of the flag block
+# Action dtypes the compiled step takes as they are (others are converted first).
+_NATIVE_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
 
 
 class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
@@ -295,7 +297,9 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """Hold the voltages ``action`` for ``frame_skip`` steps of 1 ms."""
         # Runs once per millisecond of simulated time: locals instead of attribute lookups, and
         # all the arithmetic in two compiled calls around the physics (see _actuate, _sense).
-        if not (type(action) is np.ndarray and action.shape == (3,) and action.dtype.kind == "f"):
+        if not (
+            type(action) is np.ndarray and action.shape == (3,) and action.dtype in _NATIVE_FLOATS
+        ):
             action = self._check_action(action)  # converts, or raises for a wrong shape
         mem, flags, obs = self._mem, self._flags, self._obs
         if not _actuate(action, mem, flags):
