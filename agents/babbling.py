@@ -21,9 +21,9 @@ from numpy.typing import ArrayLike, NDArray
 from tqdm.auto import tqdm
 
 from agents.base import ControlSpec
+from agents.experiments.runner import DEFAULT_ENV_ID, make_env
 from agents.filters import CUTOFF_HZ_DEFAULT, VelocityFilter
 from agents.pd import KD_DEFAULT, KP_DEFAULT, Feedback
-from agents.runner import DEFAULT_ENV_ID, make_env
 
 Array = NDArray[np.float64]
 

@@ -24,7 +24,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from crs_gym.envs import OBS_SLICES
+from crs_gym.layout import OBS_SLICES
 
 Obs = NDArray[np.float32]
 Volts = NDArray[np.float32]

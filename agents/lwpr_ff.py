@@ -35,12 +35,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from agents.babbling import BabblingData, babble
 from agents.base import Agent, ControlSpec, Obs, Volts, register_agent, split_obs
+from agents.experiments.runner import DEFAULT_ENV_ID
 from agents.filters import CUTOFF_HZ_DEFAULT, VelocityFilter
 from agents.lwpr import LWPR, LWPRParams
 from agents.model import RigidBodyModel
 from agents.nominal import nominal_model
 from agents.pd import KD_DEFAULT, KP_DEFAULT, Feedback
-from agents.runner import DEFAULT_ENV_ID
 
 Array = NDArray[np.float64]
 

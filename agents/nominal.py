@@ -1,6 +1,6 @@
 """The nominal model the controllers are given: wrong where identified models are wrong.
 
-Its rigid bodies come from ``urdf/crs_a460_nominal.urdf`` (link-2 mass and CoM wrong with the
+Its rigid bodies come from ``agents/data/crs_a460_nominal.urdf`` (link-2 mass and CoM wrong with the
 true first moment, forearm +25 %, waist inertia -30 %; see the file's header). Its drives believe
 half the true rotor inertia, Kt and Ke 10 % low and no friction: the errors a controller meets
 when it trusts data sheets and an imperfect identification (paper Sec. 5.2). Nothing here reads
@@ -9,9 +9,14 @@ the plant's true parameters; the numbers are written out on purpose.
 
 from __future__ import annotations
 
+from importlib import resources
+from pathlib import Path
+
 from agents.model import RigidBodyModel
-from crs_gym.assets import NOMINAL_URDF
 from crs_gym.motor import MotorParams
+
+#: The controllers' rigid-body description (package data of :mod:`agents`).
+NOMINAL_URDF = Path(str(resources.files("agents") / "data" / "crs_a460_nominal.urdf"))
 
 #: The drives as the controllers believe them (true: Kt = Ke = 0.10, J_rotor = 5e-5, friction).
 NOMINAL_MOTOR = MotorParams(

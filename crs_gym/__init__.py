@@ -9,9 +9,12 @@
 
 from __future__ import annotations
 
+import importlib
+from typing import Any
+
 import gymnasium as gym
 
-from crs_gym.envs import OBS_SLICES, A460Env
+from crs_gym.layout import OBS_SLICES
 
 __version__ = "0.1.0"
 
@@ -29,3 +32,11 @@ for _env_id, _kwargs in _ENVS.items():
         gym.register(id=_env_id, entry_point="crs_gym.envs.a460:make_a460", kwargs=_kwargs)
 
 __all__ = ["ENV_IDS", "OBS_SLICES", "A460Env"]
+
+
+def __getattr__(name: str) -> Any:
+    # The env class loads PyBullet and Pinocchio: only on first use, so that importing the
+    # package (or crs_gym.layout, which controllers read) stays light.
+    if name == "A460Env":
+        return importlib.import_module("crs_gym.envs").A460Env
+    raise AttributeError(f"module 'crs_gym' has no attribute {name!r}")

@@ -1,11 +1,14 @@
-"""Where the robot descriptions live (the repository's top-level ``urdf/`` folder)."""
+"""Where the simulated arm's description lives: package data, found through importlib.resources.
+
+``crs_gym/data/crs_a460.urdf`` is the true plant; every number in it carries its source. The
+controllers' deliberately mismatched model is not here: it belongs to the controllers
+(:mod:`agents.nominal`), so the simulator and the controllers share no model file.
+"""
 
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 
-URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 #: The true plant that the environment simulates.
-TRUE_URDF = URDF_DIR / "crs_a460.urdf"
-#: The deliberately mismatched model the controllers are given (see the file's header).
-NOMINAL_URDF = URDF_DIR / "crs_a460_nominal.urdf"
+TRUE_URDF = Path(str(resources.files("crs_gym") / "data" / "crs_a460.urdf"))

@@ -1,7 +1,7 @@
 """Per-step time of each agent beside the env: ``python scripts/bench_agents.py [--cycles N]``.
 
-Prints a table and writes ``results/bench_agents.json`` (see :mod:`agents.benchmark`). The
-real-time target is env + act + observe < 1000 us per 1 ms step on one core.
+Prints a table and writes ``results/bench_agents.json`` (see
+:mod:`agents.experiments.benchmark`). The real-time target is env + act + observe < 1000 us per 1 ms step on one core.
 """
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ import json
 import platform
 from pathlib import Path
 
-from agents.benchmark import benchmark_agents
-from agents.runner import DEFAULT_ENV_ID
+from agents.experiments.benchmark import benchmark_agents
+from agents.experiments.runner import DEFAULT_ENV_ID
 
 BUDGET_US = 1000.0
 

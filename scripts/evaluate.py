@@ -16,7 +16,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from agents.runner import DEFAULT_ENV_ID, build_agent, parse_options, run_agent
+from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, parse_options, run_agent
 
 
 def main(argv: list[str] | None = None) -> int:

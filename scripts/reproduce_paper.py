@@ -16,8 +16,8 @@ import shlex
 import sys
 from pathlib import Path
 
-from agents.paper import Settings, reproduce
-from agents.paper.report import claims_table
+from agents.experiments.paper import Settings, reproduce
+from agents.experiments.paper.report import claims_table
 
 #: The quick mode: one seed, 10 learning cycles, 10,000 babbling points.
 QUICK = {"cycles": 10, "fixed_cycles": 2, "seeds": 1, "babble_points": 10_000}

@@ -13,7 +13,7 @@ import argparse
 from dataclasses import fields
 from typing import Any
 
-from agents.residual.train import TrainConfig, train_residual
+from agents.experiments.train_residual import TrainConfig, train_residual
 
 
 def main() -> None:

@@ -9,10 +9,10 @@ from scipy import signal
 
 from agents import agent_names, make_agent
 from agents.base import ControlSpec
+from agents.experiments.runner import build_agent, control_spec, run_agent
 from agents.ff import FFAgent
 from agents.filters import Butterworth
 from agents.model import RigidBodyModel
-from agents.runner import build_agent, control_spec, run_agent
 from crs_gym import ENV_IDS
 from crs_gym.assets import TRUE_URDF
 from crs_gym.motor import A460_MOTOR

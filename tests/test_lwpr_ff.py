@@ -12,9 +12,9 @@ import pytest
 from agents import make_agent
 from agents.babbling import BabblingData, babble
 from agents.base import ControlSpec
+from agents.experiments.runner import build_agent, control_spec, run_agent
 from agents.lwpr_ff import LWPRFFAgent
 from agents.nominal import nominal_model
-from agents.runner import build_agent, control_spec, run_agent
 from tests.helpers import FIG8
 
 FAST = {"Tc": 2.0}

@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from agents.paper import Settings, plan, reproduce
-from agents.paper.report import Series, claims, pm
-from agents.paper.reproduce import README_END, README_START, update_readme
+from agents.experiments.paper import Settings, plan, reproduce
+from agents.experiments.paper.report import Series, claims, pm
+from agents.experiments.paper.reproduce import README_END, README_START, update_readme
 
 
 def _series(joint_avg: list[float], task: tuple[float, float, float] = (1.0, 2.0, 0.5)) -> Series:

@@ -19,9 +19,9 @@ pytest.importorskip("stable_baselines3")
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from agents import ControlSpec, make_agent
+from agents.experiments.runner import build_agent, run_agent
+from agents.experiments.train_residual import TrainConfig, train_residual
 from agents.residual import ALPHA_DEFAULT, DEFAULT_POLICY, FRAME_SKIP_DEFAULT, ResidualEnv
-from agents.residual.train import TrainConfig, train_residual
-from agents.runner import build_agent, run_agent
 from tests.helpers import FIG8
 
 TC = 4.0  # s: a short cycle keeps the test episodes short (5000 steps with the lead-in)

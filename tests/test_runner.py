@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.runner import RunResult, build_agent, parse_options, run_agent
+from agents.experiments.runner import RunResult, build_agent, parse_options, run_agent
 from scripts.evaluate import main
 from tests.helpers import FIG8
 

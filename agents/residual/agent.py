@@ -17,7 +17,7 @@ from agents.residual.env import FEATURE_SCALES, ResidualController
 
 #: The shipped policy: SAC residual over FF on the figure-8 (Tc = 8 s); see its train.json.
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "policies" / "residual_ff"
-#: Files of a saved policy, as :func:`agents.residual.train.train_residual` writes them.
+#: Files of a saved policy, as :func:`agents.experiments.train_residual.train_residual` writes them.
 MODEL_FILE, NORMALIZER_FILE, CONFIG_FILE = "model.zip", "vecnormalize.pkl", "train.json"
 ALGOS = ("sac", "td3")
 
@@ -38,7 +38,7 @@ def algo_class(algo: str) -> Any:
 def load_policy(path: str | os.PathLike[str]) -> tuple[Any, Any, dict[str, Any]]:
     """The SB3 model, its ``VecNormalize`` statistics and ``train.json`` saved in ``path``.
 
-    :param path: a directory written by :func:`agents.residual.train.train_residual`.
+    :param path: a directory written by :func:`agents.experiments.train_residual.train_residual`.
     :raises FileNotFoundError: naming the directory or the file that is missing.
     """
     folder = Path(path)

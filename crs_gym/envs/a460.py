@@ -19,14 +19,6 @@ from crs_gym.trajectory import Figure8, VerticalCircle, build_reference, row_ind
 
 DT = 1e-3
 PATHS = {"figure8": Figure8, "circle": VerticalCircle}
-#: Observation layout: name -> slice of the flat observation vector.
-OBS_SLICES = {
-    "q": slice(0, 3),
-    "qd": slice(3, 6),
-    "q_d": slice(6, 9),
-    "qd_d": slice(9, 12),
-    "qdd_d": slice(12, 15),
-}
 _Q_MARGIN = 0.2  # rad beyond the joint limits that the measured-angle bounds allow
 _QD_OBS_MAX = 10.0  # rad/s, bound of the measured velocity (a velocity register saturates here)
 _QDD_D_MAX = 50.0  # rad/s^2, the largest desired acceleration a trajectory may ask for
@@ -64,7 +56,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     warns about the volts space.
 
     ## Observation space
-    ``Box(float32, (15,))`` with finite bounds; :data:`OBS_SLICES` names the parts:
+    ``Box(float32, (15,))`` with finite bounds; :data:`crs_gym.layout.OBS_SLICES` names the parts:
 
     | index | name    | meaning                                                    | unit    |
     |-------|---------|------------------------------------------------------------|---------|
@@ -477,7 +469,8 @@ def _sense(mem, normal, rows, k, n_lead, obs):  # pragma: no cover - compiled
 
 @numba.njit(cache=True)
 def _observe(reading, ref, consts, obs):  # pragma: no cover - compiled
-    """The flat float32 observation (layout :data:`OBS_SLICES`) from the encoders' ``reading``
+    """The flat float32 observation (layout :data:`crs_gym.layout.OBS_SLICES`) from the
+    encoders' ``reading``
     and the reference row, clipped to its bounds: rows 6-10 (low) and 11-15 (high) of
     ``consts``, three entries a row."""
     for j in range(3):

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.paper.runs import INITS, JobResult, Settings
+from agents.experiments.paper.runs import INITS, JobResult, Settings
 
 #: Table 1 of the paper: RMS joint error (deg), joints 1-3 and average.
 PAPER_TABLE1 = {"ff": (1.75, 0.88, 1.51, 1.38), "ct": (1.82, 1.05, 1.78, 1.55)}

@@ -3,7 +3,7 @@
 ``scripts/reproduce_paper.py`` is the entry point; :func:`reproduce` does the work.
 """
 
-from agents.paper.reproduce import reproduce
-from agents.paper.runs import Job, Settings, plan
+from agents.experiments.paper.reproduce import reproduce
+from agents.experiments.paper.runs import Job, Settings, plan
 
 __all__ = ["Job", "Settings", "plan", "reproduce"]

@@ -16,8 +16,15 @@ from typing import Any
 
 import numpy as np
 
-from agents.paper import figures, report
-from agents.paper.runs import Job, JobResult, Settings, plan, residual_policies, run_jobs
+from agents.experiments.paper import figures, report
+from agents.experiments.paper.runs import (
+    Job,
+    JobResult,
+    Settings,
+    plan,
+    residual_policies,
+    run_jobs,
+)
 
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
 
@@ -141,7 +148,7 @@ def reproduce(
     readme: Path | None = None,
     resume: bool = False,
 ) -> list[report.Claim]:
-    """Run every job of :func:`agents.paper.runs.plan`, write all results into ``out``.
+    """Run every job of :func:`agents.experiments.paper.runs.plan`, write all results into ``out``.
 
     :param readme: also put the summary into this README between its results markers.
     :param resume: reuse the runs an earlier invocation saved in ``out/runs`` for exactly the

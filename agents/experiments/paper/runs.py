@@ -1,7 +1,7 @@
 """The runs behind the paper's Tables 1-2 and Figures 1-3 (Sec. 5.3), and running them in parallel.
 
-A :class:`Job` is one :func:`agents.runner.run_agent` call: an agent (name and options), a
-number of cycles, a seed and an optional payload schedule. :func:`plan` lists the jobs of an
+A :class:`Job` is one :func:`agents.experiments.runner.run_agent` call: an agent (name and
+options), a number of cycles, a seed and an optional payload schedule. :func:`plan` lists the jobs of an
 experiment; :func:`run_jobs` runs them in worker processes (each builds its own env and agent,
 so runs are independent and reproducible from their seed) and returns one :class:`JobResult`
 per job.
@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm.auto import tqdm
 
-from agents.runner import DEFAULT_ENV_ID, build_agent, run_agent
+from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, run_agent
 
 #: Where shipped residual policies live (issue 6); used when present.
 POLICY_DIR = Path(__file__).resolve().parents[1] / "policies"

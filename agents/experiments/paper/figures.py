@@ -12,8 +12,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.paper.report import INIT_NAMES, Series
-from agents.paper.runs import INITS, Settings
+from agents.experiments.paper.report import INIT_NAMES, Series
+from agents.experiments.paper.runs import INITS, Settings
 
 Trace = dict[str, NDArray[Any]]
 COLORS = {
