@@ -1,7 +1,8 @@
 """Per-step time of each agent beside the env: ``python scripts/bench_agents.py [--cycles N]``.
 
 Prints a table and writes ``results/bench_agents.json`` (see
-:mod:`agents.experiments.benchmark`). The real-time target is env + act + observe < 1000 us per 1 ms step on one core.
+:mod:`agents.experiments.benchmark`).
+The real-time target is env + act + observe < 1000 us per 1 ms step on one core.
 """
 
 from __future__ import annotations

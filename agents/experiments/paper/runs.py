@@ -1,7 +1,8 @@
 """The runs behind the paper's Tables 1-2 and Figures 1-3 (Sec. 5.3), and running them in parallel.
 
 A :class:`Job` is one :func:`agents.experiments.runner.run_agent` call: an agent (name and
-options), a number of cycles, a seed and an optional payload schedule. :func:`plan` lists the jobs of an
+options), a number of cycles, a seed and an optional payload schedule.
+:func:`plan` lists the jobs of an
 experiment; :func:`run_jobs` runs them in worker processes (each builds its own env and agent,
 so runs are independent and reproducible from their seed) and returns one :class:`JobResult`
 per job.
