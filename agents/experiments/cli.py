@@ -1,0 +1,36 @@
+"""The ``crs-gym`` console command: ``crs-gym COMMAND [options]``; ``crs-gym COMMAND -h``.
+
+Each command is a module of :mod:`agents.experiments.commands`, imported only when it runs.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from collections.abc import Sequence
+
+#: command name -> module under agents.experiments.commands, and its one-line help.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "evaluate": ("evaluate", "run one agent on one env for N cycles, write per-cycle errors"),
+}
+
+
+def _usage() -> str:
+    width = max(len(name) for name in COMMANDS)
+    lines = [f"  {name:<{width}}  {help_}" for name, (_, help_) in COMMANDS.items()]
+    return "usage: crs-gym COMMAND [options]\n\ncommands:\n" + "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Dispatch to the command named first; unknown commands exit with rc 2."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] in ("-h", "--help"):
+        print(_usage())
+        return 0 if args else 2
+    name, rest = args[0], args[1:]
+    if name not in COMMANDS:
+        print(f"crs-gym: error: unknown command {name!r}; valid: {', '.join(COMMANDS)}",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    module = importlib.import_module(f"agents.experiments.commands.{COMMANDS[name][0]}")
+    return module.main(rest)
