@@ -24,7 +24,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from crs_gym.layout import OBS_SLICES
+from crs_gym.layout import OBS_DIM, OBS_SLICES
 
 Obs = NDArray[np.float32]
 Volts = NDArray[np.float32]
@@ -56,9 +56,29 @@ class ControlSpec:
 
 
 def split_obs(obs: Obs) -> dict[str, NDArray[np.float64]]:
-    """The named parts of an observation (``q, qd, q_d, qd_d, qdd_d``), as float64 arrays."""
-    o = np.asarray(obs, dtype=np.float64)
+    """The named parts of an observation (``q, qd, q_d, qd_d, qdd_d``), as float64 arrays.
+
+    :raises ValueError: for an observation of the wrong shape or with NaN/inf values.
+    """
+    o = check_vector(obs, OBS_DIM, "observation")
     return {name: o[sl] for name, sl in OBS_SLICES.items()}
+
+
+def check_vector(value: Any, n: int, what: str) -> NDArray[np.float64]:
+    """``value`` as a float64 vector of length ``n``, or a ``ValueError`` naming ``what``.
+
+    Agents call it (through :func:`split_obs`) before touching any state, so a bad observation
+    or action never reaches a filter or a learner.
+    """
+    try:
+        v = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{what} must be {n} numbers, got {value!r}") from err
+    if v.shape != (n,):
+        raise ValueError(f"{what} must have shape ({n},), got shape {v.shape}")
+    if not np.isfinite(v).all():
+        raise ValueError(f"{what} must be finite, got {v.tolist()}")
+    return v
 
 
 class Agent(ABC):

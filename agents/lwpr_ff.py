@@ -17,7 +17,8 @@ Initialisations (option ``init``, paper Sec. 5.3):
            Pinocchio's analytic derivatives, or the perturbation (15) with
            ``prior_derivatives="numeric"``
 ``gravity`` Algorithm 1 with the nominal gravity volts ``R/(N Kt) G(q)`` only
-``mb``     trained on motor-babbling data (:mod:`agents.babbling`) before the run, no prior
+``mb``     trained on a motor-babbling data set (``babble_data``: a
+           :class:`agents.babbling.BabblingData` or its file) before the run, no prior
 ``none``   an empty model, no prior
 ``load``   a model saved by :meth:`LWPRFFAgent.save` (``model_path``), with its prior
 ========= ================================================================================
@@ -33,9 +34,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from agents.babbling import BabblingData, babble
-from agents.base import Agent, ControlSpec, Obs, Volts, register_agent, split_obs
-from agents.experiments.runner import DEFAULT_ENV_ID
+from agents.babbling import BabblingData
+from agents.base import Agent, ControlSpec, Obs, Volts, check_vector, register_agent, split_obs
+from agents.files import atomic_write_json
 from agents.filters import CUTOFF_HZ_DEFAULT, VelocityFilter
 from agents.lwpr import LWPR, LWPRParams
 from agents.model import RigidBodyModel
@@ -124,12 +125,9 @@ class LWPRFFAgent(Agent):
     :param lwpr: overrides of :data:`LWPR_DEFAULTS` (any :class:`agents.lwpr.LWPRParams`
         field); not with ``init="load"``, whose model keeps its own.
     :param model_path: the model file for ``init="load"``.
-    :param babble_data: ``.npz`` of :class:`agents.babbling.BabblingData` for ``init="mb"``;
-        ``None`` collects it first with :func:`agents.babbling.babble`.
-    :param babble_points: points to collect when ``babble_data`` is None (the paper: 50,000).
-    :param babble_seed: seed of that collection.
-    :param babble_env: env id the babbling runs on (its reference sets the region).
-    :param babble_env_kwargs: ``gym.make`` arguments of the babbling env.
+    :param babble_data: the motor-babbling data set for ``init="mb"``, a
+        :class:`agents.babbling.BabblingData` or the path of its ``.npz`` (collect one with
+        ``crs-gym babble`` or :func:`agents.experiments.babbling.collect_babbling`).
     """
 
     name = "lwpr-ff"
@@ -145,11 +143,7 @@ class LWPRFFAgent(Agent):
         prior_derivatives: str = "analytic",
         lwpr: dict[str, Any] | None = None,
         model_path: str | None = None,
-        babble_data: str | None = None,
-        babble_points: int = 50_000,
-        babble_seed: int = 0,
-        babble_env: str = DEFAULT_ENV_ID,
-        babble_env_kwargs: dict[str, Any] | None = None,
+        babble_data: str | os.PathLike[str] | BabblingData | None = None,
     ) -> None:
         super().__init__(spec)
         if not (isinstance(update_every, int | np.integer) and update_every >= 1):
@@ -160,19 +154,36 @@ class LWPRFFAgent(Agent):
             raise ValueError("init='load' needs model_path")
         if init == "load" and lwpr:
             raise ValueError("lwpr options do not apply to init='load': the file has its own")
+        if init == "mb" and babble_data is None:
+            raise ValueError(
+                "init='mb' needs babble_data (a BabblingData or its .npz): collect it first "
+                "with `crs-gym babble` or agents.experiments.babbling.collect_babbling"
+            )
+        if init != "mb" and babble_data is not None:
+            raise ValueError(f"babble_data is only used with init='mb', not init={init!r}")
         self.feedback = Feedback(kp, kd, spec.n_joints, damp_on_velocity=False)
         self.velocity = VelocityFilter(cutoff_hz, spec.dt, spec.n_joints)
         self.update_every = int(update_every)
         self.cutoff_hz = float(cutoff_hz)
         self.lwpr_options = dict(lwpr or {})
         self.model_path = model_path
-        self.babble = {
-            "babble_data": babble_data,
-            "babble_points": babble_points,
-            "babble_seed": babble_seed,
-            "babble_env": babble_env,
-            "babble_env_kwargs": babble_env_kwargs,
-        }
+        babbling = None
+        if babble_data is not None:
+            babbling = (
+                babble_data
+                if isinstance(babble_data, BabblingData)
+                else BabblingData.load(babble_data)
+            )
+        #: SHA-256 of the babbling points the model was trained on (None: no babbling).
+        self.babble_digest = None if babbling is None else babbling.digest
+        # The config names a data set by its file, or by its hash when it was given in memory.
+        self._babble_config = {}
+        if babbling is not None:
+            self._babble_config["babble_data"] = (
+                f"sha256:{self.babble_digest}"
+                if babble_data is babbling
+                else os.fspath(babble_data)  # type: ignore[arg-type]
+            )
         self.nominal = nominal_model()
         self.prior_kind = self._read_prior_kind() if init == "load" else init
         prior, prior_jacobian = _prior(self.prior_kind, self.prior_derivatives, self.nominal)
@@ -187,8 +198,8 @@ class LWPRFFAgent(Agent):
                 )
             params = {**LWPR_DEFAULTS, **self.lwpr_options}
             self.lwpr = LWPR(3 * n, n, prior=prior, prior_jacobian=prior_jacobian, **params)
-        if init == "mb":
-            self.train(self._babbling_data())
+        if babbling is not None:
+            self.train(babbling)
         self._k = 0
         self._qd_f = np.zeros(n)
 
@@ -204,7 +215,7 @@ class LWPRFFAgent(Agent):
             "prior_derivatives": self.prior_derivatives,
             "lwpr": self.lwpr_options,
             "model_path": self.model_path,
-            **self.babble,
+            **self._babble_config,
         }
 
     @property
@@ -228,8 +239,8 @@ class LWPRFFAgent(Agent):
         :param path: the model file (``.npz``).
         """
         self.lwpr.save(path)
-        Path(f"{os.fspath(path)}.json").write_text(
-            json.dumps({"prior": self.prior_kind, "saved_from": self.config}, default=str)
+        atomic_write_json(
+            f"{os.fspath(path)}.json", {"prior": self.prior_kind, "saved_from": self.config}
         )
 
     @classmethod
@@ -248,20 +259,6 @@ class LWPRFFAgent(Agent):
             raise ValueError(f"{meta} is missing: save models with LWPRFFAgent.save")
         return _choice("prior", json.loads(meta.read_text())["prior"], INITS[:4])
 
-    def _babbling_data(self) -> BabblingData:
-        b = self.babble
-        if b["babble_data"] is not None:
-            return BabblingData.load(b["babble_data"])
-        return babble(
-            b["babble_env"],
-            b["babble_env_kwargs"],
-            n_points=b["babble_points"],
-            seed=b["babble_seed"],
-            kp=self.feedback.kp,
-            kd=self.feedback.kd,
-            cutoff_hz=self.cutoff_hz,
-        )
-
     # ------------------------------------------------------------------ control loop
     def reset(self, obs: Obs) -> None:
         """Restart the velocity filter and the update phase; the model carries over."""
@@ -277,7 +274,8 @@ class LWPRFFAgent(Agent):
 
     def observe(self, obs: Obs, action: Volts, reward: float, next_obs: Obs) -> None:
         """Every ``update_every``-th period: learn ``(q, qd_f, qdd_d) -> applied volts``."""
+        parts = split_obs(obs)
+        volts = check_vector(action, self.spec.n_joints, "action")
         self._k += 1
         if self._k % self.update_every == 0:
-            parts = split_obs(obs)
-            self.lwpr.update(np.concatenate([parts["q"], self._qd_f, parts["qdd_d"]]), action)
+            self.lwpr.update(np.concatenate([parts["q"], self._qd_f, parts["qdd_d"]]), volts)

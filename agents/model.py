@@ -8,7 +8,7 @@ its gravity term. Torques follow eq. (1) with the drives' reflected rotor inerti
     tau = M(q) qdd + C(q, qd) + G(q) + tau_f(qd)                       (1)
     v   = R / (N Kt) * tau + Ke N qd                                   (quasi-static drive)
 
-The drive equation inverts ``i = (v - Ke N qd) / R``, ``tau = N Kt i`` of :mod:`crs_gym.motor`
+The drive equation inverts ``i = (v - Ke N qd) / R``, ``tau = N Kt i`` (:mod:`agents.drive`)
 (it ignores the inductance, whose 1 ms lag the learners can pick up).
 """
 
@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from crs_gym.motor import MotorParams
+from agents.drive import DriveModel
 
 Array = NDArray[np.float64]
 
@@ -32,22 +32,23 @@ class RigidBodyModel:
     scratch space reused by every call, so the hot loop does not allocate Pinocchio objects.
 
     :param urdf: robot description (the controllers get the nominal one).
-    :param motor: drive parameters the model believes in.
+    :param motor: drive parameters the model believes in (:class:`DriveModel`, or any object with
+        its fields).
     :param friction: include the drives' viscous and Coulomb friction as V_f in (1).
     """
 
-    def __init__(self, urdf: str | Path, motor: MotorParams, friction: bool = True) -> None:
+    def __init__(self, urdf: str | Path, motor: DriveModel, friction: bool = True) -> None:
         self.model = pin.buildModelFromUrdf(str(urdf))
-        if self.model.nv != motor.n_joints:
+        self.motor = DriveModel.from_params(motor)
+        if self.model.nv != self.motor.n_joints:
             raise ValueError(
-                f"{urdf} has {self.model.nv} joints, the motor parameters {motor.n_joints}"
+                f"{urdf} has {self.model.nv} joints, the motor parameters {self.motor.n_joints}"
             )
-        self.model.armature[:] = motor.armature
+        self.model.armature[:] = self.motor.armature
         self.data = self.model.createData()
-        self.motor = motor
         self.friction = bool(friction)
-        self._v_per_tau = motor.R / (motor.N * motor.Kt)
-        self._emf = motor.Ke * motor.N
+        self._v_per_tau = self.motor.volts_per_torque
+        self._emf = self.motor.Ke * self.motor.N
         self._zeros = np.zeros(self.model.nv)
 
     @property
@@ -101,13 +102,8 @@ class RigidBodyModel:
         tau = self.data.tau.copy()
         dtau_dqd = dtau_dqd.copy()
         if self.friction:
-            m = self.motor
-            w = m.N * qd
-            tau += m.friction(qd)
-            slope = m.N**2 * (
-                m.b_visc + m.F_coulomb / m.omega_c * (1.0 - np.tanh(w / m.omega_c) ** 2)
-            )
-            dtau_dqd += np.diag(slope)
+            tau += self.motor.friction(qd)
+            dtau_dqd += np.diag(self.motor.friction_slope(qd))
         k = self._v_per_tau[:, None]
         J = np.hstack([k * dtau_dq, k * dtau_dqd + np.diag(self._emf), k * dtau_dqdd])
         return self.torque_to_volts(tau, qd), J

@@ -12,25 +12,14 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
+from agents.drive import DriveModel
 from agents.model import RigidBodyModel
-from crs_gym.motor import MotorParams
 
 #: The controllers' rigid-body description (package data of :mod:`agents`).
 NOMINAL_URDF = Path(str(resources.files("agents") / "data" / "crs_a460_nominal.urdf"))
 
 #: The drives as the controllers believe them (true: Kt = Ke = 0.10, J_rotor = 5e-5, friction).
-NOMINAL_MOTOR = MotorParams(
-    Kt=0.09,
-    Ke=0.09,
-    R=2.5,
-    L=0.0,
-    J_rotor=2.5e-5,
-    b_visc=0.0,
-    F_coulomb=0.0,
-    N=100.0,
-    V_max=32.0,
-    i_max=(4.0, 6.6, 4.0),
-)
+NOMINAL_MOTOR = DriveModel(Kt=0.09, Ke=0.09, R=2.5, J_rotor=2.5e-5, N=100.0)
 
 
 def nominal_model() -> RigidBodyModel:

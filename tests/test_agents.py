@@ -9,6 +9,7 @@ from scipy import signal
 
 from agents import agent_names, make_agent
 from agents.base import ControlSpec
+from agents.experiments.babbling import collect_babbling
 from agents.experiments.runner import build_agent, control_spec, run_agent
 from agents.ff import FFAgent
 from agents.filters import Butterworth
@@ -52,9 +53,7 @@ def test_motor_babbling_agent_completes_two_cycles(env_id: str) -> None:
         env_id,
         FAST,
         init="mb",
-        babble_points=300,
-        babble_env=env_id,
-        babble_env_kwargs=FAST,
+        babble_data=collect_babbling(env_id, FAST, n_points=300, progress=False),
     )
     assert min(agent.num_rfs) >= 1
     result = run_agent(agent, env_id, n_cycles=2, env_kwargs=FAST, progress=False)

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from agents import make_agent
-from agents.babbling import BabblingData, babble
+from agents.babbling import BabblingData
 from agents.base import ControlSpec
+from agents.experiments.babbling import collect_babbling
 from agents.experiments.runner import build_agent, control_spec, run_agent
 from agents.lwpr_ff import LWPRFFAgent
 from agents.nominal import nominal_model
@@ -85,7 +86,8 @@ def test_twenty_cycles_learn_below_ff_with_bounded_rfs(init: str) -> None:
 
 @pytest.mark.slow
 def test_fifty_thousand_babbling_points_start_ahead_of_ff() -> None:
-    agent = build_agent("lwpr-ff", init="mb", babble_points=50_000)
+    data = collect_babbling(FIG8, None, n_points=50_000, seed=0, progress=False)
+    agent = build_agent("lwpr-ff", init="mb", babble_data=data)
     result = run_agent(agent, FIG8, n_cycles=3, progress=False)
     ff = _ff_error()
     assert all(c.rms_task_mm_avg < ff.rms_task_mm_avg for c in result.cycles)
@@ -128,12 +130,12 @@ def test_update_every_sets_the_training_rate(spec: ControlSpec) -> None:
 
 
 def test_babbling_is_seeded_saved_and_reloaded(tmp_path: Path) -> None:
-    data = babble(FIG8, FAST, n_points=200, seed=4, progress=False)
+    data = collect_babbling(FIG8, FAST, n_points=200, seed=4, progress=False)
     assert data.X.shape == (200, 9) and data.Y.shape == (200, 3)
     assert np.all(np.abs(data.Y) <= 32)
-    again = babble(FIG8, FAST, n_points=200, seed=4, progress=False)
+    again = collect_babbling(FIG8, FAST, n_points=200, seed=4, progress=False)
     np.testing.assert_array_equal(data.X, again.X)
-    other = babble(FIG8, FAST, n_points=200, seed=5, progress=False)
+    other = collect_babbling(FIG8, FAST, n_points=200, seed=5, progress=False)
     assert not np.array_equal(data.X, other.X)
     path = tmp_path / "babble.npz"
     data.save(path)
@@ -144,7 +146,7 @@ def test_babbling_is_seeded_saved_and_reloaded(tmp_path: Path) -> None:
 
 
 def test_mb_init_trains_on_the_babbling_data(spec: ControlSpec, tmp_path: Path) -> None:
-    data = babble(FIG8, None, n_points=2000, seed=0, progress=False)
+    data = collect_babbling(FIG8, None, n_points=2000, seed=0, progress=False)
     path = tmp_path / "babble.npz"
     data.save(path)
     agent = make_agent("lwpr-ff", spec, init="mb", babble_data=str(path))

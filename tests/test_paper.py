@@ -74,7 +74,7 @@ def test_plan_covers_the_paper_and_the_payload_run() -> None:
     payload = [j for j in jobs if j.label == "ff-payload"]
     assert all(j.payload_schedule == {2: 1.0} for j in payload)
     mb = next(j for j in jobs if j.label == "lwpr-mb" and j.seed == 1)
-    assert mb.options["babble_seed"] == 1 and mb.options["babble_points"] == 500
+    assert mb.options["babbling"] == {"points": 500, "seed": 1}
 
 
 @pytest.mark.parametrize(

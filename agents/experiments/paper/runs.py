@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm.auto import tqdm
 
+from agents.experiments.babbling import collect_babbling
 from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, run_agent
 
 #: Where shipped residual policies live (issue 6); used when present.
@@ -88,7 +89,7 @@ class Job:
     def cost(self) -> float:
         """Rough relative run time, to start the long jobs first."""
         per_cycle = 3.0 if self.agent == "lwpr-ff" else 1.0
-        babbling = self.options.get("babble_points", 0) / 8000.0
+        babbling = self.options.get("babbling", {}).get("points", 0) / 8000.0
         return self.cycles * per_cycle + babbling
 
 
@@ -134,12 +135,8 @@ def plan(settings: Settings) -> list[Job]:
         for init in INITS:
             options: dict[str, Any] = {"init": init}
             if init == "mb":
-                options.update(
-                    babble_points=settings.babble_points,
-                    babble_seed=seed,
-                    babble_env=settings.env_id,
-                    babble_env_kwargs=settings.env_kwargs,
-                )
+                # collected by run_job as the run's first step, on the run's own env settings
+                options["babbling"] = {"points": settings.babble_points, "seed": seed}
             trace = (first, last) if traced else ()
             jobs.append(Job(f"lwpr-{init}", "lwpr-ff", options, settings.cycles, seed, None, trace))
         schedule = {settings.payload_cycle: settings.payload_kg}
@@ -152,8 +149,19 @@ def plan(settings: Settings) -> list[Job]:
 
 
 def run_job(job: Job, settings: Settings) -> JobResult:
-    """Build the job's agent and env, run it, keep the trace of the asked-for cycles."""
-    agent = build_agent(job.agent, settings.env_id, settings.env_kwargs, **job.options)
+    """Collect the job's babbling data if it has any, build its agent and env, run it, keep the
+    trace of the asked-for cycles."""
+    options = dict(job.options)
+    babbling = options.pop("babbling", None)
+    if babbling is not None:
+        options["babble_data"] = collect_babbling(
+            settings.env_id,
+            settings.env_kwargs,
+            n_points=babbling["points"],
+            seed=babbling["seed"],
+            progress=False,
+        )
+    agent = build_agent(job.agent, settings.env_id, settings.env_kwargs, **options)
     result = run_agent(
         agent,
         settings.env_id,
