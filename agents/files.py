@@ -32,8 +32,8 @@ __all__ = [
 def check_output_path(path: str | os.PathLike[str], *, directory: bool = False) -> Path:
     """Check, before any work, that ``path`` can be written; return it as a :class:`Path`.
 
-    The nearest existing ancestor must be a writable folder (missing parents are created on
-    write), and ``path`` itself must not be a folder when a file is meant, nor a file when a
+    Missing parent folders are created, a file is made and removed in the parent to prove it is
+    writable, and ``path`` itself must not be a folder when a file is meant, nor a file when a
     folder is meant.
 
     :param path: the output file (or folder, with ``directory=True``).
@@ -46,14 +46,14 @@ def check_output_path(path: str | os.PathLike[str], *, directory: bool = False) 
             raise ValueError(f"output folder {str(p)!r} exists and is not a folder")
         if not directory and p.is_dir():
             raise ValueError(f"output file {str(p)!r} is a folder; expected a file path")
-    parent = p if directory and p.is_dir() else p.parent
-    ancestor = parent.absolute()
-    while not ancestor.exists():
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise ValueError(f"cannot write {str(p)!r}: {str(ancestor)!r} is not a folder")
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise ValueError(f"cannot write {str(p)!r}: folder {str(ancestor)!r} is not writable")
+    parent = p.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        # the only sure test of writability: make (and remove) a file where the output goes
+        with tempfile.NamedTemporaryFile(dir=parent, prefix=f".{p.name}.", suffix=".probe"):
+            pass
+    except OSError as err:
+        raise ValueError(f"cannot write {str(p)!r}: {err.strerror or err}") from err
     return p
 
 

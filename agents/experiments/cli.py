@@ -12,6 +12,8 @@ from collections.abc import Sequence
 #: command name -> module under agents.experiments.commands, and its one-line help.
 COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("evaluate", "run one agent on one env for N cycles, write per-cycle errors"),
+    "babble": ("babble", "collect motor-babbling data for lwpr-ff init='mb'"),
+    "benchmark": ("benchmark", "speed of the env, the LWPR library and the agents"),
 }
 
 

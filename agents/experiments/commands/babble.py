@@ -1,0 +1,48 @@
+"""Collect motor-babbling data (the map (16) under PD) and save it for ``lwpr-ff`` ``init="mb"``.
+
+Example::
+
+    crs-gym babble --points 50000 --seed 0 --out babble.npz
+    crs-gym evaluate --agent lwpr-ff --init mb --agent-opt babble_data=babble.npz --out mb.json
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+
+from agents.experiments.babbling import collect_babbling
+from agents.experiments.commands._common import make_parser, run_command
+from agents.experiments.runner import DEFAULT_ENV_ID, parse_options
+from agents.files import check_output_path
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = make_parser("babble", __doc__)
+    p.add_argument("--env", default=DEFAULT_ENV_ID, help="env whose plant babbles")
+    p.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--points", type=int, default=50_000, help="points to collect (paper: 50,000)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the motion and the encoder noise")
+    p.add_argument("--out", type=Path, required=True, help=".npz file to write")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def _babble(args: argparse.Namespace) -> int:
+    check_output_path(args.out)
+    data = collect_babbling(
+        args.env,
+        parse_options(args.env_opt),
+        n_points=args.points,
+        seed=args.seed,
+        progress=not args.no_progress,
+    )
+    data.save(args.out)
+    print(f"wrote {len(data):,} points to {args.out} (sha256 {data.digest[:12]})")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``crs-gym babble``; returns the exit code."""
+    return run_command(_parser(), _babble, argv)

@@ -1,0 +1,77 @@
+"""Run one agent on one env for N cycles and write per-cycle RMS errors as JSON.
+
+Example::
+
+    crs-gym evaluate --agent lwpr-ff --init rbd --cycles 20 --seed 0 \\
+        --out results/lwpr_rbd.json --save-model results/lwpr_rbd.npz
+
+Options are ``key=value`` with Python-literal values (``--agent-opt kp=150``,
+``--agent-opt "lwpr={'init_D': 2.0}"``, ``--env-opt Tc=4.0``). The output paths are checked
+before the run; bad names, values or paths end with a one-line message and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+
+import gymnasium as gym
+
+from agents.experiments.commands._common import make_parser, run_command
+from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, parse_options, run_agent
+from agents.files import atomic_write_text, check_output_path
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = make_parser("evaluate", __doc__)
+    p.add_argument("--env", default=DEFAULT_ENV_ID, help="env id")
+    p.add_argument("--agent", required=True, help="agent name, e.g. pd, ff, ct, lwpr-ff")
+    p.add_argument("--init", help="lwpr-ff initialisation: mb, rbd, gravity, none, load")
+    p.add_argument("--agent-opt", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--cycles", type=int, default=1, help="trajectory cycles")
+    p.add_argument("--seed", type=int, default=0, help="env seed (>= 0)")
+    p.add_argument("--out", type=Path, required=True, help="JSON file to write")
+    p.add_argument("--save-model", type=Path, help="save the learned model here afterwards")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    if args.env not in gym.registry:
+        known = sorted(k for k in gym.registry if k.startswith("crs_gym/"))
+        raise ValueError(f"unknown env id {args.env!r}; the crs_gym ids are {known}")
+    if args.seed < 0:
+        raise ValueError(f"--seed {args.seed} must be >= 0")
+    if args.cycles < 1:
+        raise ValueError(f"--cycles {args.cycles} must be >= 1")
+    check_output_path(args.out)
+    if args.save_model is not None:
+        check_output_path(args.save_model)
+    agent_opts = parse_options(args.agent_opt)
+    env_opts = parse_options(args.env_opt)
+    if args.init is not None:
+        agent_opts["init"] = args.init
+    agent = build_agent(args.agent, args.env, env_opts, **agent_opts)
+    if args.save_model is not None and not hasattr(agent, "save"):
+        raise ValueError(f"agent {args.agent!r} has no model to save (--save-model)")
+    result = run_agent(
+        agent, args.env, args.cycles, args.seed, env_opts, progress=not args.no_progress
+    )
+    atomic_write_text(args.out, result.to_json())
+    if args.save_model is not None:
+        agent.save(args.save_model)
+    for c in result.cycles:
+        print(
+            f"cycle {c.cycle}: joint {c.rms_joint_deg_avg:.4f} deg, task {c.rms_task_mm_avg:.3f} mm"
+            + (f", RFs {c.num_rfs}" if c.num_rfs is not None else "")
+        )
+    if result.termination:
+        print(f"terminated: {result.termination}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``crs-gym evaluate``; returns the exit code."""
+    return run_command(_parser(), _evaluate, argv)
