@@ -63,10 +63,9 @@ def test_evaluate_checks_its_paths_before_the_run(
     blocker = tmp_path / "file"
     blocker.write_text("x")
     out = tmp_path if target == "folder" else blocker / "r.json"
-    for flag in ("--out", "--save-model"):
-        args = ["--agent", "lwpr-ff", "--out", str(tmp_path / "ok.json"), "--no-progress"]
-        args[args.index(flag) if flag in args else len(args) :] = [flag, str(out), "--no-progress"]
-        assert evaluate.main(args) == 2
+    good = str(tmp_path / "ok.json")
+    for paths in (["--out", str(out)], ["--out", good, "--save-model", str(out)]):
+        assert evaluate.main(["--agent", "lwpr-ff", *paths, "--no-progress"]) == 2
         err = capsys.readouterr().err
         assert err.startswith("crs-gym evaluate: error: ") and message in err
         assert err.count("\n") == 1
@@ -114,7 +113,7 @@ def test_console_script_runs_from_outside_the_checkout(tmp_path: Path) -> None:
             "--out",
             "r.json",
             "--no-progress",
-        ],  # fmt: skip
+        ],
         cwd=tmp_path,
         env=env,
         capture_output=True,
@@ -133,7 +132,7 @@ def test_module_entry_point_is_the_same_command() -> None:
             "-c",
             "from agents.experiments.cli import main; raise SystemExit(main())",
             "nope",
-        ],  # fmt: skip
+        ],
         capture_output=True,
         text=True,
         timeout=120,
