@@ -1,6 +1,7 @@
 """Time per 1 ms control step of each agent (act + observe) beside the env step it drives.
 
-The issue's target is a real-time 1 kHz loop on one core: env step + act + observe < 1 ms.
+The target is a real-time 1 kHz loop on one core, as on the paper's arm (Sec. 5.1): env step +
+act + observe < 1 ms.
 Each agent runs its own episode on the figure-8 (learning included, so LWPR-FF's cost is the
 one at the RF count it reaches there); the env's step is timed in the same loop, so the
 machine's load hits both alike.
