@@ -22,3 +22,16 @@ def test_ci_runs_the_readme_test_command() -> None:
     ci = (ROOT / ".ci" / "run").read_text()
     assert f"TEST_CMD='{tests}'" in ci
     assert tests.endswith("python -m pytest")
+
+
+def test_the_quick_start_code_runs_as_written() -> None:
+    readme = (ROOT / "README.md").read_text()
+    section = readme.split("## Quick start", 1)[1]
+    (code,) = re.findall(r"```python\n(.*?)```", section, flags=re.DOTALL)[:1]
+    namespace: dict = {}
+    exec(compile(code, "README.md quick start", "exec"), namespace)
+    # what the code leaves behind: an episode run to its end, and three scored cycles
+    assert namespace["terminated"] or namespace["truncated"]
+    cycles = namespace["result"].cycles
+    assert [c.cycle for c in cycles] == [0, 1, 2]
+    assert all(0.0 < c.rms_task_mm_avg < 20.0 for c in cycles)
