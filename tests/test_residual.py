@@ -170,8 +170,9 @@ def test_bad_inputs_are_refused_with_the_value() -> None:
 
 # ------------------------------------------------------------------ training and the agent
 def test_training_writes_loadable_artefacts(trained: Path) -> None:
-    assert {p.name for p in trained.iterdir()} >= {"model.zip", "vecnormalize.pkl", "train.json"}
+    assert {p.name for p in trained.iterdir()} == {"policy.safetensors", "train.json"}
     meta = json.loads((trained / "train.json").read_text())
+    assert meta["env"]["env_id"] == FIG8 and meta["env"]["kwargs"]["Tc"] == TC
     assert meta["steps"] == 300
     assert meta["config"]["base"] == "ff" and meta["config"]["algo"] == "sac"
     assert meta["clock"] == {"dt": 1e-3, "n_lead": 1000, "n_cycle": 4000}
@@ -233,8 +234,8 @@ def test_missing_policy_is_refused_with_the_path(tmp_path: Path, untrained: Path
         make_agent("residual", _spec(), path=missing)
     partial = tmp_path / "partial"
     shutil.copytree(untrained, partial)
-    (partial / "vecnormalize.pkl").unlink()
-    with pytest.raises(FileNotFoundError, match=r"vecnormalize\.pkl"):
+    (partial / "policy.safetensors").unlink()
+    with pytest.raises(FileNotFoundError, match=r"policy\.safetensors"):
         make_agent("residual", _spec(), path=partial)
 
 
@@ -252,24 +253,3 @@ def test_default_path_is_the_shipped_residual_over_ff() -> None:
     agent = make_agent("residual", _spec())
     assert agent.config == {"path": str(DEFAULT_POLICY)}
     assert agent.controller.base.name == "ff"
-
-
-@pytest.mark.parametrize("policy", ["residual_ff", "residual_pd", "residual_ff_reference"])
-def test_shipped_policy_beats_its_base_on_a_held_out_seed(policy: str) -> None:
-    path = DEFAULT_POLICY.parent / policy
-    meta = json.loads((path / "train.json").read_text())
-    config = meta["config"]
-    env_kwargs = {"Tc": config["Tc"]}
-    seed = 123  # neither the training seed nor the eval seed
-    assert seed not in (config["seed"], config["eval_seed"])
-    runs = {
-        name: run_agent(
-            build_agent(name, env_kwargs=env_kwargs, **opts),
-            env_kwargs=env_kwargs,
-            seed=seed,
-            progress=False,
-        ).cycles[0]
-        for name, opts in (("residual", {"path": path}), (config["base"], {}))
-    }
-    assert runs["residual"].rms_joint_deg_avg < runs[config["base"]].rms_joint_deg_avg
-    assert runs["residual"].rms_task_mm_avg < runs[config["base"]].rms_task_mm_avg

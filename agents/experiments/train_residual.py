@@ -2,15 +2,24 @@
 
 The actor's output layer starts at zero, so the first policy is the base controller exactly
 (:func:`zero_actor_output`); observations are normalised by ``VecNormalize`` (running mean and
-variance, saved with the model), rewards are not: the env's reward is already O(1), the squared
+variance, saved with the policy), rewards are not: the env's reward is already O(1), the squared
 tracking error in degrees. Training sets ``torch.set_num_threads(n_threads)``, one thread by
 default: the networks are small and the machine is shared.
+
+The result is saved in the safe format of :mod:`agents.residual.policy` (arrays and JSON, no
+pickle), into a staged folder that replaces the destination only when training has finished
+(:func:`agents.files.staged_dir`): an interrupted run leaves the destination as it was.
+:func:`convert_sb3_policy` turns a stable-baselines3 ``model.zip`` with its ``VecNormalize``
+pickle into that format. This module is the project's only stable-baselines3 interface, so the
+training, the extraction of the actor and the converter share it (hence its length).
 """
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
+import pickle
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -20,22 +29,45 @@ import gymnasium as gym
 import numpy as np
 import stable_baselines3
 import torch
+from stable_baselines3 import SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize, sync_envs_normalization
+from torch import nn
 from tqdm import tqdm
 
 import crs_gym  # noqa: F401  (registers the envs)
-from agents.residual.agent import (
-    CONFIG_FILE,
-    MODEL_FILE,
-    NORMALIZER_FILE,
-    algo_class,
-)
+from agents.files import check_output_path, staged_dir
+from agents.residual.agent import DEFAULT_POLICY
 from agents.residual.env import ALPHA_DEFAULT, FEATURE_SCALES, FRAME_SKIP_DEFAULT, ResidualEnv
+from agents.residual.policy import (
+    ARRAYS_FILE,
+    LEGACY_FILES,
+    META_FILE,
+    PolicyNetwork,
+    save_policy,
+)
+
+ALGOS = ("sac", "td3")
+#: The folder of the policies that ship with the package; replacing one needs ``force``.
+SHIPPED_POLICIES = DEFAULT_POLICY.parent
+#: Activation modules the numpy forward pass implements, by their name there.
+_ACTIVATIONS = {nn.ReLU: "relu", nn.Tanh: "tanh"}
+
+
+def algo_class(algo: str) -> Any:
+    """The stable-baselines3 class of ``algo`` (``"sac"`` or ``"td3"``).
+
+    :raises ValueError: for another name.
+    """
+    classes = {"sac": SAC, "td3": TD3}
+    if algo not in classes:
+        raise ValueError(f"unknown algo {algo!r}; valid: {list(ALGOS)}")
+    return classes[algo]
 
 
 @dataclass(frozen=True)
@@ -103,9 +135,9 @@ class TrainConfig:
         if not self.init_std > 0:
             raise ValueError(f"init_std={self.init_std!r} must be > 0")
 
-    def make_env(self, seed: int) -> ResidualEnv:
-        """The residual env of this configuration, wrapped in a ``Monitor``, seeded."""
-        inner = gym.make(
+    def inner_env(self) -> gym.Env:
+        """The volts env the policy acts on (1 ms steps)."""
+        return gym.make(
             self.env_id,
             Tc=self.Tc,
             n_cycles=self.n_cycles,
@@ -113,6 +145,10 @@ class TrainConfig:
             frame_skip=1,
             normalize_action=False,
         )
+
+    def make_env(self, seed: int) -> ResidualEnv:
+        """The residual env of this configuration, wrapped in a ``Monitor``, seeded."""
+        inner = self.inner_env()
         env = Monitor(
             ResidualEnv(inner, self.base, self.alpha, self.frame_skip, self.reference_only)
         )
@@ -141,6 +177,102 @@ def zero_actor_output(model: BaseAlgorithm, init_std: float) -> None:
             model.actor_target.load_state_dict(actor.state_dict())
 
 
+def network_from_sb3(model: BaseAlgorithm, normalizer: VecNormalize) -> PolicyNetwork:
+    """The deterministic actor of a SAC or TD3 ``model`` and ``normalizer``'s statistics, as arrays.
+
+    :raises ValueError: for an actor the numpy forward pass does not implement (state-dependent
+        exploration, a feature extractor other than flattening, another activation), or a
+        normaliser that does not normalise observations.
+    """
+    actor = model.actor
+    flat = isinstance(actor.features_extractor, FlattenExtractor)
+    if getattr(actor, "use_sde", False) or not flat:
+        raise ValueError("only SAC/TD3 actors without gSDE on flat observations can be converted")
+    activation = _ACTIVATIONS.get(actor.activation_fn)
+    if activation is None:
+        raise ValueError(f"activation {actor.activation_fn!r} is not one of {_ACTIVATIONS}")
+    modules = [*actor.latent_pi, actor.mu] if hasattr(actor, "latent_pi") else list(actor.mu)
+    linears = [m for m in modules if isinstance(m, nn.Linear)]
+    if not (normalizer.norm_obs and hasattr(normalizer.obs_rms, "mean")):
+        raise ValueError("the VecNormalize must normalise (flat) observations")
+
+    def arr(t: torch.Tensor) -> np.ndarray:
+        return t.detach().cpu().numpy().astype(np.float64)
+
+    return PolicyNetwork(
+        obs_mean=np.asarray(normalizer.obs_rms.mean, np.float64),
+        obs_var=np.asarray(normalizer.obs_rms.var, np.float64),
+        weights=tuple(arr(layer.weight) for layer in linears),
+        biases=tuple(arr(layer.bias) for layer in linears),
+        activation=activation,
+        epsilon=float(normalizer.epsilon),
+        clip_obs=float(normalizer.clip_obs),
+    )
+
+
+def env_record(env: gym.Env) -> dict[str, Any]:
+    """The id and every kwarg (given or default) of a registered env, as JSON data."""
+    base = env.unwrapped
+    params = inspect.signature(type(base)).parameters.values()
+    kwargs = {p.name: p.default for p in params if p.default is not inspect.Parameter.empty}
+    kwargs.update(env.spec.kwargs if env.spec is not None else {})
+    record = {"env_id": env.spec.id if env.spec is not None else None, "kwargs": kwargs}
+    return json.loads(json.dumps(record, default=str))
+
+
+def reference_probe(env: gym.Env) -> dict[str, list[float]]:
+    """Desired joint angles of ``env``'s reference at a few steps (in the lead-in and cycle 0).
+
+    The residual agent compares them with the observed reference, to tell when it runs on
+    another trajectory timing than it was trained on.
+    """
+    ref = env.unwrapped.reference
+    steps = [ref.n_lead // 2, *(ref.n_lead + j * ref.n_cycle // 8 for j in (1, 3, 5))]
+    return {str(k): [float(v) for v in ref.sample(k)[:3]] for k in steps}
+
+
+def policy_meta(config: TrainConfig) -> dict[str, Any]:
+    """What every policy's metadata records of its training setup (config, clock, env)."""
+    env = config.inner_env()
+    try:
+        ref = env.unwrapped.reference
+        return {
+            "config": asdict(config),
+            "clock": {"dt": ref.dt, "n_lead": ref.n_lead, "n_cycle": ref.n_cycle},
+            "feature_scales": FEATURE_SCALES,
+            "env": env_record(env),
+            "reference_probe": reference_probe(env),
+        }
+    finally:
+        env.close()
+
+
+def check_destination(out: str | Path, force: bool) -> Path:
+    """Check, before any work, that a policy may be written to the folder ``out``.
+
+    :param out: the policy folder.
+    :param force: allow replacing a policy that ships with the package.
+    :raises ValueError: for a path that cannot be written, a folder that holds other files than
+        a policy's (it would be replaced as a whole), or a shipped policy without ``force``.
+    """
+    dest = check_output_path(out, directory=True)
+    if not dest.exists():
+        return dest
+    policy_files = {META_FILE, ARRAYS_FILE, *LEGACY_FILES}
+    foreign = sorted(p.name for p in dest.iterdir() if p.name not in policy_files)
+    if foreign:
+        raise ValueError(
+            f"output folder {str(dest)!r} holds {foreign[:5]}, not just a residual policy; "
+            "it would be replaced as a whole: choose a new or a policy folder"
+        )
+    if dest.resolve().is_relative_to(SHIPPED_POLICIES.resolve()) and not force:
+        raise ValueError(
+            f"output folder {str(dest)!r} is a policy shipped with the package "
+            f"({str(SHIPPED_POLICIES)!r}); pass --force (force=True) to replace it"
+        )
+    return dest
+
+
 class _Progress(BaseCallback):
     """A tqdm bar over the policy steps."""
 
@@ -162,14 +294,18 @@ class _EvalCurve(BaseCallback):
     """Deterministic evaluation at the start and every ``eval_freq`` steps; keeps the best.
 
     The mean reward per policy step (about minus the squared tracking error in deg^2) makes
-    the curve; the best policy so far and its normalisation stats are written to ``out``.
+    the curve; the best policy so far is checkpointed in the safe format into ``stage`` (the
+    staged output folder, never the destination).
     """
 
-    def __init__(self, eval_env: VecNormalize, config: TrainConfig, out: Path) -> None:
+    def __init__(
+        self, eval_env: VecNormalize, config: TrainConfig, stage: Path, meta: dict[str, Any]
+    ) -> None:
         super().__init__()
-        self.eval_env, self.config, self.out = eval_env, config, out
+        self.eval_env, self.config, self.stage, self.meta = eval_env, config, stage, meta
         self.curve: list[dict[str, float]] = []
         self.best = -math.inf
+        self.best_network: PolicyNetwork | None = None
 
     def _evaluate(self) -> None:
         sync_envs_normalization(self.training_env, self.eval_env)
@@ -181,11 +317,12 @@ class _EvalCurve(BaseCallback):
             return_episode_rewards=True,
         )
         per_step = float(np.sum(returns) / np.sum(lengths))
-        self.curve.append({"timesteps": int(self.num_timesteps), "mean_step_reward": per_step})
+        point = {"timesteps": int(self.num_timesteps), "mean_step_reward": per_step}
+        self.curve.append(point)
         if per_step > self.best:
             self.best = per_step
-            self.model.save(self.out / MODEL_FILE)
-            self.training_env.save(str(self.out / NORMALIZER_FILE))
+            self.best_network = network_from_sb3(self.model, self.training_env)
+            save_policy(self.stage, self.best_network, {**self.meta, "best": point})
 
     def _on_training_start(self) -> None:
         self._evaluate()
@@ -196,24 +333,35 @@ class _EvalCurve(BaseCallback):
         return True
 
 
+def _versions() -> dict[str, str]:
+    return {"stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__}
+
+
 def train_residual(
-    config: TrainConfig, out: str | Path, progress: bool = True, tensorboard_log: str | None = None
+    config: TrainConfig,
+    out: str | Path,
+    progress: bool = True,
+    tensorboard_log: str | None = None,
+    force: bool = False,
 ) -> dict[str, Any]:
     """Train a residual policy and write it to ``out``; returns what ``train.json`` holds.
 
-    ``out`` gets ``model.zip`` and ``vecnormalize.pkl`` of the best evaluation (the zero
-    residual, i.e. the base, if training never beats it) and ``train.json``: the
-    configuration, the reference clock, the feature scales, steps, wall time, the eval curve
-    and the best point.
+    ``out`` gets the policy of the best evaluation (the zero residual, i.e. the base, if
+    training never beats it) in the format of :mod:`agents.residual.policy`; its metadata also
+    hold the steps, the wall time, the eval curve and the best point. Everything, evaluation
+    checkpoints included, is written into a staged folder that replaces ``out`` only at the
+    end; an interrupted or failed run leaves ``out`` as it was.
 
     :param config: what to train.
-    :param out: output directory (created).
+    :param out: output folder (created; an existing policy folder is replaced).
     :param progress: show a progress bar.
     :param tensorboard_log: a TensorBoard log directory; None (off) by default.
+    :param force: allow replacing a policy shipped with the package.
+    :raises ValueError: from :func:`check_destination`, before any work.
     """
+    dest = check_destination(out, force)
     torch.set_num_threads(config.n_threads)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    base_meta = policy_meta(config)
     venv = VecNormalize(
         DummyVecEnv([lambda: config.make_env(config.seed)]), norm_obs=True, norm_reward=False
     )
@@ -239,30 +387,66 @@ def train_residual(
         kwargs["ent_coef"] = config.ent_coef
     else:
         kwargs["action_noise"] = NormalActionNoise(np.zeros(3), np.full(3, config.action_noise))
-    model = algo_class(config.algo)("MlpPolicy", venv, **kwargs)
-    zero_actor_output(model, config.init_std)
-    curve = _EvalCurve(eval_env, config, out)
-    start = time.perf_counter()
-    model.learn(
-        config.timesteps, callback=CallbackList([_Progress(config.timesteps, progress), curve])
-    )
-    wall = time.perf_counter() - start
-    best = max(curve.curve, key=lambda point: point["mean_step_reward"])
-    reference = venv.envs[0].unwrapped.env.unwrapped.reference
-    meta = {
-        "config": asdict(config),
-        "clock": {"dt": reference.dt, "n_lead": reference.n_lead, "n_cycle": reference.n_cycle},
-        "feature_scales": FEATURE_SCALES,
-        "steps": int(model.num_timesteps),
-        "wall_time_s": wall,
-        "eval_curve": curve.curve,
-        "best": best,
-        "versions": {
-            "stable_baselines3": stable_baselines3.__version__,
-            "torch": torch.__version__,
-        },
-    }
-    (out / CONFIG_FILE).write_text(json.dumps(meta, indent=2) + "\n")
-    venv.close()
-    eval_env.close()
-    return meta
+    try:
+        with staged_dir(dest) as stage:
+            model = algo_class(config.algo)("MlpPolicy", venv, **kwargs)
+            zero_actor_output(model, config.init_std)
+            curve = _EvalCurve(eval_env, config, stage, base_meta)
+            start = time.perf_counter()
+            callbacks = CallbackList([_Progress(config.timesteps, progress), curve])
+            model.learn(config.timesteps, callback=callbacks)
+            meta = {
+                **base_meta,
+                "steps": int(model.num_timesteps),
+                "wall_time_s": time.perf_counter() - start,
+                "eval_curve": curve.curve,
+                "best": max(curve.curve, key=lambda point: point["mean_step_reward"]),
+                "versions": _versions(),
+            }
+            assert curve.best_network is not None  # the first evaluation always sets it
+            return save_policy(stage, curve.best_network, meta)
+    finally:
+        venv.close()
+        eval_env.close()
+
+
+def convert_sb3_policy(
+    src: str | Path, dst: str | Path, *, trust_pickle: bool = False
+) -> dict[str, Any]:
+    """Convert a policy of the old format (SB3 ``model.zip``, ``vecnormalize.pkl``, ``train.json``).
+
+    .. warning:: Loading ``model.zip`` (cloudpickle entries) and ``vecnormalize.pkl`` (pickle)
+       runs whatever code the files carry. Convert only files you trust, e.g. your own: hence
+       ``trust_pickle=True`` must be passed. The converted folder loads without pickle.
+
+    ``dst`` gets the same actor and normaliser (float32 weights, float64 statistics) and the
+    old ``train.json`` with the entries of the new format (env, reference probe, arrays hash)
+    added; it may be ``src`` itself, replaced as a whole when the conversion is complete.
+
+    :param src: the old policy folder.
+    :param dst: the new policy folder.
+    :param trust_pickle: confirm that ``src`` is trusted; without it nothing is loaded.
+    :raises ValueError: without ``trust_pickle``, or for files that are not such a policy.
+    """
+    src = Path(src)
+    if not trust_pickle:
+        raise ValueError(
+            f"converting {str(src)!r} unpickles its files, which runs any code they hold; "
+            "pass trust_pickle=True only for files you trust"
+        )
+    dest = check_output_path(dst, directory=True)
+    missing = [n for n in (*LEGACY_FILES, META_FILE) if not (src / n).is_file()]
+    if missing:
+        raise FileNotFoundError(f"old residual policy {str(src)!r} has no {missing}")
+    old = json.loads((src / META_FILE).read_text())
+    config = TrainConfig(**{**old["config"], "net_arch": tuple(old["config"]["net_arch"])})
+    model = algo_class(config.algo).load(src / LEGACY_FILES[0], device="cpu")
+    with open(src / LEGACY_FILES[1], "rb") as f:
+        normalizer = pickle.load(f)  # trusted by the caller (trust_pickle=True)
+    network = network_from_sb3(model, normalizer)
+    meta = {**old, **policy_meta(config)}
+    if meta["clock"] != old["clock"]:
+        raise ValueError(f"{str(src)!r}: clock {old['clock']} is not its config's {meta['clock']}")
+    meta["converted_from"] = "stable-baselines3 model.zip + VecNormalize pickle"
+    with staged_dir(dest) as stage:
+        return save_policy(stage, network, meta)

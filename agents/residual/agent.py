@@ -1,12 +1,17 @@
-"""The ``residual`` agent: a trained residual policy on top of its base controller."""
+"""The ``residual`` agent: a saved residual policy (:mod:`agents.residual.policy`) over its base.
+
+Running a policy needs numpy only (no torch, no stable-baselines3). A policy run under other
+conditions than it was trained on (another ``Tc``, trajectory, payload, plant) still runs, with
+a :class:`PolicyConditionsWarning` saying what differs: when the caller names the conditions
+(``conditions=``), at construction; otherwise when the observed reference departs from the
+samples of the training reference the metadata holds (``reference_probe``). A different
+control period or frame skip is an error.
+"""
 
 from __future__ import annotations
 
-import json
 import os
-import pickle
-from collections.abc import Iterator
-from contextlib import contextmanager
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -14,124 +19,157 @@ import numpy as np
 
 from agents.base import Agent, ControlSpec, Obs, Volts, register_agent
 from agents.residual.env import FEATURE_SCALES, ResidualController
+from agents.residual.policy import META_FILE, SavedPolicy, load_policy
+from crs_gym.layout import OBS_SLICES
 
 #: The shipped policy: SAC residual over FF on the figure-8 (Tc = 8 s); see its train.json.
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "policies" / "residual_ff"
-#: Files of a saved policy, as :func:`agents.experiments.train_residual.train_residual` writes them.
-MODEL_FILE, NORMALIZER_FILE, CONFIG_FILE = "model.zip", "vecnormalize.pkl", "train.json"
-ALGOS = ("sac", "td3")
+#: Env kwargs that do not change what the policy faces (episode length, rendering, reward).
+IGNORED_CONDITIONS = frozenset(
+    {"n_cycles", "render_mode", "width", "height", "reward_weights", "max_joint_speed"}
+)
+#: Tolerance (rad) of the reference check: the observation is float32.
+PROBE_ATOL = 1e-5
 
 
-def algo_class(algo: str) -> Any:
-    """The stable-baselines3 class of ``algo`` (``"sac"`` or ``"td3"``).
-
-    :raises ValueError: for another name.
-    """
-    from stable_baselines3 import SAC, TD3  # the rl extra: imported only when used
-
-    classes = {"sac": SAC, "td3": TD3}
-    if algo not in classes:
-        raise ValueError(f"unknown algo {algo!r}; valid: {list(ALGOS)}")
-    return classes[algo]
+class PolicyConditionsWarning(UserWarning):
+    """A residual policy runs under conditions other than those it was trained on."""
 
 
-def load_policy(path: str | os.PathLike[str]) -> tuple[Any, Any, dict[str, Any]]:
-    """The SB3 model, its ``VecNormalize`` statistics and ``train.json`` saved in ``path``.
-
-    :param path: a directory written by :func:`agents.experiments.train_residual.train_residual`.
-    :raises FileNotFoundError: naming the directory or the file that is missing.
-    """
-    folder = Path(path)
-    if not folder.is_dir():
-        raise FileNotFoundError(f"residual policy directory {str(folder)!r} does not exist")
-    for name in (MODEL_FILE, NORMALIZER_FILE, CONFIG_FILE):
-        if not (folder / name).is_file():
-            raise FileNotFoundError(f"residual policy {str(folder)!r} has no {name}")
-    meta = json.loads((folder / CONFIG_FILE).read_text())
-    model = algo_class(meta["config"]["algo"]).load(folder / MODEL_FILE, device="cpu")
-    with open(folder / NORMALIZER_FILE, "rb") as f:
-        normalizer = pickle.load(f)  # a VecNormalize without its venv: only normalize_obs is used
-    return model, normalizer, meta
-
-
-@contextmanager
-def one_torch_thread() -> Iterator[None]:
-    """Run torch on one thread inside the block, restoring the thread count after it.
-
-    A forward pass of the small policy takes microseconds on one thread but milliseconds when
-    torch spreads it over the cores of a busy machine (measured: a figure-8 cycle in 2.5 s
-    instead of 13 s on the 2 shared cores of the development machine).
-    """
-    import torch
-
-    previous = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(previous)
+def _differences(recorded: dict[str, Any], conditions: dict[str, Any]) -> list[str]:
+    """``key: trained X, now Y`` for each condition that differs from the recorded one."""
+    kwargs = recorded.get("kwargs", {})
+    out = []
+    for key, value in sorted(conditions.items()):
+        if key in IGNORED_CONDITIONS:
+            continue
+        trained = recorded.get("env_id") if key == "env_id" else kwargs.get(key, "(not recorded)")
+        same = (
+            np.allclose(trained, value)
+            if isinstance(trained, int | float) and isinstance(value, int | float)
+            else str(trained) == str(value)
+        )
+        if not same:
+            out.append(f"{key}: trained {trained!r}, now {value!r}")
+    return out
 
 
 @register_agent
 class ResidualAgent(Agent):
     """``u = u_base + α π(s)``: a saved residual policy (deterministic) over its base controller.
 
-    The base named in ``train.json`` runs every step and observes every step (a learning base
+    The base named in the metadata runs every step and observes every step (a learning base
     keeps learning); the policy acts every ``frame_skip`` steps from :meth:`reset` and its
     residual is held in between, exactly as in :class:`agents.residual.env.ResidualEnv`. The
-    policy's phase input counts steps since reset with the lead-in and cycle length it was
-    trained with, so run it on that trajectory timing (``train.json``: ``clock``). Inference
-    runs torch on one thread (:func:`one_torch_thread`).
+    policy's phase input counts steps since reset with the recorded lead-in and cycle length,
+    or those of ``conditions`` (``Tc``, ``lead_in``) when given.
 
-    :param path: directory of a saved policy (model.zip, vecnormalize.pkl, train.json); the
-        shipped residual-over-FF policy by default.
+    :param path: a policy folder (:mod:`agents.residual.policy`); the shipped residual-over-FF
+        policy by default.
+    :param conditions: the env the agent will run in: ``gym.make`` kwargs, optionally with
+        ``env_id``. Each that differs from the recorded training env gives a warning; a
+        ``frame_skip`` other than 1 is an error. None: assume the training env (the observed
+        reference is still checked).
+    :raises FileNotFoundError, ValueError: from :func:`agents.residual.policy.load_policy`;
+        ValueError for a policy of another control period, feature scaling or size.
     """
 
     name = "residual"
 
-    def __init__(self, spec: ControlSpec, path: str | os.PathLike[str] = DEFAULT_POLICY):
+    def __init__(
+        self,
+        spec: ControlSpec,
+        path: str | os.PathLike[str] = DEFAULT_POLICY,
+        conditions: dict[str, Any] | None = None,
+    ) -> None:
         super().__init__(spec)
         self.path = Path(path)
-        self.model, self.normalizer, meta = load_policy(self.path)
-        clock = meta["clock"]
-        if not np.isclose(clock["dt"], spec.dt):
+        self.conditions = None if conditions is None else dict(conditions)
+        self.policy: SavedPolicy = load_policy(self.path)
+        meta, where = self.policy.meta, str(self.path / META_FILE)
+        try:
+            clock, cfg = meta["clock"], meta["config"]
+            base, alpha, frame_skip = cfg["base"], cfg["alpha"], cfg["frame_skip"]
+            reference_only, recorded = bool(cfg["reference_only"]), meta["env"]
+            probe = meta["reference_probe"]
+            n_lead, n_cycle, dt = clock["n_lead"], clock["n_cycle"], float(clock["dt"])
+            self.probe = {int(k): np.asarray(q, np.float64) for k, q in probe.items()}
+        except (KeyError, TypeError, ValueError) as err:
+            raise ValueError(f"residual policy {where!r}: malformed metadata ({err!r})") from err
+        if not np.isclose(dt, spec.dt):
             raise ValueError(
-                f"the policy in {str(self.path)!r} was trained at dt={clock['dt']} s, "
+                f"the policy in {where!r} was trained at dt={dt} s, "
                 f"this controller runs at dt={spec.dt} s"
             )
-        if meta["feature_scales"] != FEATURE_SCALES:
+        if meta.get("feature_scales") != FEATURE_SCALES:
             raise ValueError(
-                f"the policy in {str(self.path)!r} was trained on features scaled by "
-                f"{meta['feature_scales']}, this code scales them by {FEATURE_SCALES}"
+                f"the policy in {where!r} was trained on features scaled by "
+                f"{meta.get('feature_scales')}, this code scales them by {FEATURE_SCALES}"
             )
-        cfg = meta["config"]
+        differ: list[str] = []
+        if self.conditions is not None:
+            if self.conditions.get("frame_skip", 1) != 1:
+                raise ValueError(
+                    f"conditions frame_skip={self.conditions['frame_skip']!r}: the policy in "
+                    f"{where!r} runs on 1 ms env steps (frame_skip=1), its own frame skip "
+                    f"is {frame_skip}"
+                )
+            differ = _differences(recorded, self.conditions)
+            if differ:
+                warnings.warn(
+                    f"residual policy {where!r} runs under other conditions than it was "
+                    f"trained on: {'; '.join(differ)}",
+                    PolicyConditionsWarning,
+                    stacklevel=2,
+                )
+            n_cycle = round(float(self.conditions.get("Tc", n_cycle * dt)) / dt)
+            n_lead = round(float(self.conditions.get("lead_in", n_lead * dt)) / dt)
         self.controller = ResidualController(
-            spec,
-            cfg["base"],
-            cfg["alpha"],
-            cfg["frame_skip"],
-            clock["n_lead"],
-            clock["n_cycle"],
-            cfg["reference_only"],
+            spec, base, alpha, frame_skip, n_lead, n_cycle, reference_only
         )
+        net = self.policy.network
+        if (net.n_obs, net.n_actions) != (self.controller.n_features, spec.n_joints):
+            raise ValueError(
+                f"the policy in {where!r} maps {net.n_obs} features to {net.n_actions} actions; "
+                f"its controller needs {self.controller.n_features} to {spec.n_joints}"
+            )
+        self._probe_warned = bool(differ)
 
     @property
     def config(self) -> dict[str, Any]:
-        """The policy directory."""
-        return {"path": str(self.path)}
+        """The policy folder (and the conditions, when given)."""
+        out: dict[str, Any] = {"path": str(self.path)}
+        if self.conditions is not None:
+            out["conditions"] = self.conditions
+        return out
 
     def reset(self, obs: Obs) -> None:
         """Reset the base, the step count and the residual."""
         self.controller.reset(obs)
 
+    def _check_reference(self, obs: Obs) -> None:
+        recorded = self.probe.get(self.controller.k)
+        if recorded is None or self._probe_warned:
+            return
+        now = np.asarray(obs, np.float64)[OBS_SLICES["q_d"]]
+        if not np.allclose(now, recorded, rtol=0.0, atol=PROBE_ATOL):
+            self._probe_warned = True
+            warnings.warn(
+                f"residual policy {str(self.path)!r}: the reference at step "
+                f"{self.controller.k} is q_d={now.round(6).tolist()}, the one it was trained "
+                f"on had {recorded.round(6).tolist()}: another Tc, lead-in or trajectory "
+                "than the policy's training env (its phase input may be off; pass "
+                "conditions= to set the clock)",
+                PolicyConditionsWarning,
+                stacklevel=3,
+            )
+
     def act(self, obs: Obs) -> Volts:
         """Base volts plus the held residual; a new residual every ``frame_skip`` steps."""
         ctrl = self.controller
+        self._check_reference(obs)
         if ctrl.policy_due:
-            features = self.normalizer.normalize_obs(ctrl.features(obs))
-            with one_torch_thread():
-                action, _ = self.model.predict(features, deterministic=True)
-            ctrl.hold(action)
+            ctrl.hold(self.policy.network.act(ctrl.features(obs)))
         return ctrl.volts(obs)
 
     def observe(self, obs: Obs, action: Volts, reward: float, next_obs: Obs) -> None:
