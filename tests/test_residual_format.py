@@ -8,8 +8,11 @@ from __future__ import annotations
 import base64
 import io
 import json
+import os
 import pickle
 import shutil
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -215,3 +218,42 @@ def test_forward_pass_matches_its_equation() -> None:
     expected = np.tanh(h @ net.weights[2].T + net.biases[2])
     np.testing.assert_allclose(net.act(obs), expected, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(net.act(obs[0]), expected[0], rtol=1e-12, atol=1e-12)
+
+
+def test_running_a_policy_needs_neither_torch_nor_stable_baselines3() -> None:
+    """With both made unimportable, the shipped policy still loads and drives the env."""
+    script = """
+import importlib.abc
+import sys
+
+
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name.partition(".")[0] in ("torch", "stable_baselines3"):
+            raise ImportError(f"{name} is blocked")
+
+
+sys.meta_path.insert(0, Block())
+import gymnasium as gym
+import numpy as np
+import crs_gym
+from agents import ControlSpec, make_agent
+env = gym.make("crs_gym/A460Figure8-v0")
+agent = make_agent("residual", ControlSpec.from_env(env))
+obs, _ = env.reset(seed=0)
+agent.reset(obs)
+for _ in range(30):
+    obs = env.step(agent.act(obs))[0]
+assert np.all(np.isfinite(obs)) and agent.controller.v_residual.any()
+assert "torch" not in sys.modules and "stable_baselines3" not in sys.modules
+print("ok")
+"""
+    repo = Path(__file__).resolve().parent.parent
+    done = subprocess.run(
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(repo)},
+        timeout=300,
+    )
+    assert done.returncode == 0 and done.stdout.strip().endswith("ok"), done.stderr
