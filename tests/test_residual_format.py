@@ -13,6 +13,7 @@ import pickle
 import shutil
 import subprocess
 import sys
+import warnings
 import zipfile
 from pathlib import Path
 
@@ -21,7 +22,7 @@ import pytest
 from safetensors.numpy import save
 
 from agents import ControlSpec, make_agent
-from agents.residual import DEFAULT_POLICY, load_policy
+from agents.residual import DEFAULT_POLICY, PolicyConditionsWarning, load_policy
 from agents.residual.policy import ARRAYS_FILE, META_FILE, sha256_hex
 
 SHIPPED = DEFAULT_POLICY.parent
@@ -257,3 +258,27 @@ print("ok")
         timeout=300,
     )
     assert done.returncode == 0 and done.stdout.strip().endswith("ok"), done.stderr
+
+
+def test_another_control_period_or_frame_skip_is_an_error() -> None:
+    with pytest.raises(
+        ValueError, match=r"trained at dt=0\.001 s, this controller runs at dt=0\.002"
+    ):
+        make_agent("residual", ControlSpec(dt=2e-3, v_max=np.full(3, 32.0)))
+    with pytest.raises(ValueError, match=r"conditions frame_skip=2: .*\(frame_skip=1\)"):
+        make_agent("residual", SPEC, conditions={"frame_skip": 2})
+
+
+def test_recorded_conditions_give_no_warning_and_others_say_what_differs() -> None:
+    recorded = load_policy(DEFAULT_POLICY).meta["env"]["kwargs"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        make_agent("residual", SPEC, conditions={**recorded, "n_cycles": 50})
+    other = {"Tc": 6.0, "payload_kg": 1.0, "path_params": {"a": 0.05}, "sensor_noise": 1.0}
+    with pytest.warns(PolicyConditionsWarning) as caught:
+        make_agent("residual", SPEC, conditions=other)
+    (message,) = [str(w.message) for w in caught]
+    assert message.endswith(
+        "trained on: Tc: trained 8.0, now 6.0; path_params: trained None, now {'a': 0.05}; "
+        "payload_kg: trained 0.0, now 1.0"
+    )
