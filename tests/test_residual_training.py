@@ -175,3 +175,20 @@ def test_converter_refuses_without_trust(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="pass trust_pickle=True only for files you trust"):
         tr.convert_sb3_policy(SHIPPED / "residual_ff", tmp_path / "new")
     assert not (tmp_path / "new").exists()
+
+
+# ------------------------------------------------------------------ parallel envs
+def test_each_training_env_gets_its_own_seed() -> None:
+    assert _config(seed=7, n_envs=3).env_seeds() == [7, 8, 9]
+    assert _config(seed=7).env_seeds() == [7]
+    with pytest.raises(ValueError, match="n_envs=0 must be an int >= 1"):
+        _config(n_envs=0)
+
+
+@pytest.mark.slow
+def test_parallel_envs_train_reproducibly(tmp_path: Path) -> None:
+    config = _config(n_envs=2, timesteps=200, eval_freq=100)
+    metas = [tr.train_residual(config, tmp_path / f"run{i}", progress=False) for i in (0, 1)]
+    assert [p["timesteps"] for p in metas[0]["eval_curve"]] == [0, 100, 200]
+    assert metas[0]["arrays"]["sha256"] == metas[1]["arrays"]["sha256"]
+    assert metas[0]["eval_curve"] == metas[1]["eval_curve"]

@@ -22,6 +22,7 @@ import math
 import pickle
 import time
 from dataclasses import asdict, dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +37,12 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.torch_layers import FlattenExtractor
-from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize, sync_envs_normalization
+from stable_baselines3.common.vec_env import (
+    DummyVecEnv,
+    SubprocVecEnv,
+    VecNormalize,
+    sync_envs_normalization,
+)
 from torch import nn
 from tqdm import tqdm
 
@@ -98,6 +104,10 @@ class TrainConfig:
     :param eval_episodes: episodes per evaluation.
     :param eval_seed: seed of the evaluation env, apart from training and test seeds.
     :param n_threads: torch threads.
+    :param n_envs: training envs stepped in parallel (``SubprocVecEnv`` for more than one), env
+        ``i`` seeded ``seed + i`` (stable-baselines3's convention); each collected step of all
+        envs is followed by ``n_envs`` gradient steps, so the updates per transition and the
+        evaluation points (in total steps) do not depend on it.
     """
 
     base: str = "ff"
@@ -123,10 +133,12 @@ class TrainConfig:
     eval_episodes: int = 1
     eval_seed: int = 10_000
     n_threads: int = 1
+    n_envs: int = 1
 
     def __post_init__(self) -> None:
         algo_class(self.algo)
-        for name in ("timesteps", "frame_skip", "n_cycles", "eval_freq", "eval_episodes"):
+        ints = ("timesteps", "frame_skip", "n_cycles", "eval_freq", "eval_episodes", "n_envs")
+        for name in ints:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"{name}={value!r} must be an int >= 1")
@@ -154,6 +166,15 @@ class TrainConfig:
         )
         env.reset(seed=seed)
         return env
+
+    def env_seeds(self) -> list[int]:
+        """The seed of each training env."""
+        return [self.seed + i for i in range(self.n_envs)]
+
+    def training_envs(self) -> DummyVecEnv | SubprocVecEnv:
+        """The training envs: in this process for one, in subprocesses for more."""
+        fns = [partial(self.make_env, seed) for seed in self.env_seeds()]
+        return DummyVecEnv(fns) if self.n_envs == 1 else SubprocVecEnv(fns)
 
 
 def zero_actor_output(model: BaseAlgorithm, init_std: float) -> None:
@@ -291,7 +312,7 @@ class _Progress(BaseCallback):
 
 
 class _EvalCurve(BaseCallback):
-    """Deterministic evaluation at the start and every ``eval_freq`` steps; keeps the best.
+    """Deterministic evaluation at the start and every ``eval_freq`` total steps; keeps the best.
 
     The mean reward per policy step (about minus the squared tracking error in deg^2) makes
     the curve; the best policy so far is checkpointed in the safe format into ``stage`` (the
@@ -306,6 +327,7 @@ class _EvalCurve(BaseCallback):
         self.curve: list[dict[str, float]] = []
         self.best = -math.inf
         self.best_network: PolicyNetwork | None = None
+        self.next_eval = config.eval_freq
 
     def _evaluate(self) -> None:
         sync_envs_normalization(self.training_env, self.eval_env)
@@ -328,7 +350,8 @@ class _EvalCurve(BaseCallback):
         self._evaluate()
 
     def _on_step(self) -> bool:
-        if self.n_calls % self.config.eval_freq == 0:
+        if self.num_timesteps >= self.next_eval:
+            self.next_eval += self.config.eval_freq
             self._evaluate()
         return True
 
@@ -362,9 +385,7 @@ def train_residual(
     dest = check_destination(out, force)
     torch.set_num_threads(config.n_threads)
     base_meta = policy_meta(config)
-    venv = VecNormalize(
-        DummyVecEnv([lambda: config.make_env(config.seed)]), norm_obs=True, norm_reward=False
-    )
+    venv = VecNormalize(config.training_envs(), norm_obs=True, norm_reward=False)
     eval_env = VecNormalize(
         DummyVecEnv([lambda: config.make_env(config.eval_seed)]),
         norm_obs=True,
@@ -377,6 +398,7 @@ def train_residual(
         "learning_starts": config.learning_starts,
         "batch_size": config.batch_size,
         "gamma": config.gamma,
+        "gradient_steps": config.n_envs,
         "policy_kwargs": {"net_arch": list(config.net_arch)},
         "seed": config.seed,
         "device": "cpu",

@@ -10,6 +10,7 @@ control period or frame skip is an error.
 
 from __future__ import annotations
 
+import json
 import os
 import warnings
 from pathlib import Path
@@ -44,11 +45,9 @@ def _differences(recorded: dict[str, Any], conditions: dict[str, Any]) -> list[s
         if key in IGNORED_CONDITIONS:
             continue
         trained = recorded.get("env_id") if key == "env_id" else kwargs.get(key, "(not recorded)")
-        same = (
-            np.allclose(trained, value)
-            if isinstance(trained, int | float) and isinstance(value, int | float)
-            else str(trained) == str(value)
-        )
+        now = json.loads(json.dumps(value, default=str))  # as recorded: tuples as lists
+        numbers = all(isinstance(v, int | float) for v in (trained, now))
+        same = bool(np.isclose(trained, now)) if numbers else trained == now
         if not same:
             out.append(f"{key}: trained {trained!r}, now {value!r}")
     return out
@@ -92,6 +91,8 @@ class ResidualAgent(Agent):
             base, alpha, frame_skip = cfg["base"], cfg["alpha"], cfg["frame_skip"]
             reference_only, recorded = bool(cfg["reference_only"]), meta["env"]
             probe = meta["reference_probe"]
+            if not isinstance(recorded.get("kwargs"), dict):
+                raise ValueError(f"env entry {recorded!r} has no kwargs")
             n_lead, n_cycle, dt = clock["n_lead"], clock["n_cycle"], float(clock["dt"])
             self.probe = {int(k): np.asarray(q, np.float64) for k, q in probe.items()}
         except (KeyError, TypeError, ValueError) as err:
