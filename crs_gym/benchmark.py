@@ -20,6 +20,7 @@ import pybullet as pb
 from numpy.typing import NDArray
 
 from crs_gym.assets import TRUE_URDF
+from crs_gym.bullet import connect_raw
 
 #: Percentile of the chunk times that stands for a loop's speed (the fastest tenth).
 CHUNK_PERCENTILE = 10.0
@@ -29,7 +30,7 @@ class _RawLoop:
     """getJointStates + setJointMotorControlArray + stepSimulation, holding the arm at ``q0``."""
 
     def __init__(self, q0: NDArray[np.float64]) -> None:
-        self.cid = cid = pb.connect(pb.DIRECT)
+        self.cid = cid = connect_raw()
         pb.setGravity(0, 0, -9.81, physicsClientId=cid)
         pb.setTimeStep(1e-3, physicsClientId=cid)
         self.robot = pb.loadURDF(str(TRUE_URDF), useFixedBase=True, physicsClientId=cid)

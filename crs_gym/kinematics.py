@@ -1,4 +1,4 @@
-"""Kinematics of the A460's first three joints: forward by Pinocchio, inverse in closed form.
+"""Kinematics of the A460's first three joints: forward and inverse in closed form.
 
 The link lengths come from the URDF's joint placements, so the IK and the plant cannot disagree.
 The arm is a vertical elbow manipulator: J1 about z, J2 and J3 about y, zero pose straight up.
@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numba
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
@@ -35,13 +36,16 @@ class ArmKinematics:
         self.shoulder_height = float(placements[2].translation[2])
         self.upper_arm = float(placements[3].translation[2])
         self.forearm = float(self.model.frames[self.tool_id].placement.translation[2])
+        #: ``(shoulder height, upper arm, forearm)`` (m), for :func:`tool_position_into`.
+        self.geometry = np.array([self.shoulder_height, self.upper_arm, self.forearm])
         self.lower = self.model.lowerPositionLimit.copy()
         self.upper = self.model.upperPositionLimit.copy()
 
     def fk(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Tool position (m, world frame) at joint angles ``q``."""
-        pin.framesForwardKinematics(self.model, self.data, q)
-        return self.data.oMf[self.tool_id].translation.copy()
+        """Tool position (m, world frame) at joint angles ``q`` (:func:`tool_position_into`)."""
+        x = np.empty(3)
+        tool_position_into(np.asarray(q, dtype=np.float64), self.geometry, x)
+        return x
 
     def jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """3x3 translational Jacobian of the tool point, world-aligned."""
@@ -83,3 +87,19 @@ class ArmKinematics:
         ).linear
         qdd = np.linalg.solve(J, xdd - bias)
         return q, qd, qdd
+
+
+@numba.njit(cache=True)
+def tool_position_into(q, geometry, x):  # pragma: no cover - compiled
+    """The forward kinematics, the one implementation the env and :class:`ArmKinematics` share:
+    the tool position (m, world frame) at joint angles ``q``, written into ``x``.
+
+    With ``geometry = (h, l2, l3)`` (shoulder height, upper arm, forearm), J1 about z and J2, J3
+    about y from the straight-up zero pose: ``r = l2 sin q2 + l3 sin(q2 + q3)``,
+    ``x = (r cos q1, r sin q1, h + l2 cos q2 + l3 cos(q2 + q3))``.
+    """
+    h, l2, l3 = geometry[0], geometry[1], geometry[2]
+    reach = l2 * np.sin(q[1]) + l3 * np.sin(q[1] + q[2])
+    x[0] = reach * np.cos(q[0])
+    x[1] = reach * np.sin(q[0])
+    x[2] = h + l2 * np.cos(q[1]) + l3 * np.cos(q[1] + q[2])

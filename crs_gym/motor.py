@@ -10,7 +10,7 @@ reflected rotor inertia ``J_rotor N^2`` is part of the joint's inertia; the plan
 has no armature) and the rigid-body model adds it as Pinocchio's ``armature``.
 
 Motor and drive values are not published for the A460; :data:`A460_MOTOR` holds plausible ones
-sized to the arm's speed and torque limits (DESIGN.md): with 32 V and 100:1 gearing the no-load
+sized to the arm's speed and torque limits: with 32 V and 100:1 gearing the no-load
 joint speed is 32 / (Ke N) = 3.2 rad/s, just above the arm's pi rad/s.
 """
 
@@ -102,7 +102,7 @@ class MotorParams:
         return MotorParams(**values)
 
 
-#: The A460 drives (DESIGN.md "Robot model"): Kt = Ke = 0.10, R = 2.5 ohm, L = 2.5 mH, rotor
+#: The A460 drives: Kt = Ke = 0.10, R = 2.5 ohm, L = 2.5 mH, rotor
 #: 5e-5 kg m^2 (0.5 kg m^2 at the joint), viscous 1e-4 N m s/rad and Coulomb 0.03 N m at the motor,
 #: 100:1 gearing, +-32 V supply, current limits 4 / 6.6 / 4 A.
 A460_MOTOR = MotorParams(
@@ -117,6 +117,22 @@ A460_MOTOR = MotorParams(
     V_max=32.0,
     i_max=(4.0, 6.6, 4.0),
 )
+
+
+#: Rows of :attr:`MotorDrive.coeffs`, in order: back-EMF gain ``Ke N``, resistance, the mean
+#: and end weights of the initial current over a step, current limit, torque gain ``N Kt``,
+#: gear ratio, viscous and Coulomb friction, Coulomb smoothing speed, supply voltage.
+COEFF_NAMES = (
+    "emf", "R", "mean", "decay", "i_max", "gain", "N", "b_visc", "F_coulomb", "omega_c", "V_max"
+)  # fmt: skip
+#: Rows of :attr:`MotorDrive.coeffs`.
+DRIVE_ROWS = len(COEFF_NAMES)
+# Row constants of the compiled kernels below, from COEFF_NAMES.
+C_EMF, C_R, C_I_MAX = COEFF_NAMES.index("emf"), COEFF_NAMES.index("R"), COEFF_NAMES.index("i_max")
+C_MEAN, C_DECAY = COEFF_NAMES.index("mean"), COEFF_NAMES.index("decay")
+C_GAIN, C_N = COEFF_NAMES.index("gain"), COEFF_NAMES.index("N")
+C_B, C_FC = COEFF_NAMES.index("b_visc"), COEFF_NAMES.index("F_coulomb")
+C_WC, C_V_MAX = COEFF_NAMES.index("omega_c"), COEFF_NAMES.index("V_max")
 
 
 class MotorDrive:
@@ -139,26 +155,23 @@ class MotorDrive:
         with np.errstate(divide="ignore"):
             decay = np.where(tau_e > 0, np.exp(-self.dt / np.maximum(tau_e, 1e-300)), 0.0)
             mean = np.where(tau_e > 0, (1.0 - decay) * tau_e / self.dt, 0.0)
-        #: Per joint (columns): back-EMF gain, R, i_mean and i_end weights of the initial current
-        #: (i_mean = i_ss + (i_0 - i_ss) * mean, i_end = i_ss + (i_0 - i_ss) * decay), current
-        #: limit, torque gain, the friction terms, and the supply voltage (last row).
-        self.coeffs = np.ascontiguousarray(
-            np.stack(
-                [
-                    p.Ke * p.N,
-                    p.R,
-                    mean,
-                    decay,
-                    p.i_max,
-                    p.N * p.Kt,
-                    p.N,
-                    p.b_visc,
-                    p.F_coulomb,
-                    p.omega_c,
-                    p.V_max,
-                ]
-            )
-        )
+        values = {
+            "emf": p.Ke * p.N,
+            "R": p.R,
+            "mean": mean,
+            "decay": decay,
+            "i_max": p.i_max,
+            "gain": p.N * p.Kt,
+            "N": p.N,
+            "b_visc": p.b_visc,
+            "F_coulomb": p.F_coulomb,
+            "omega_c": p.omega_c,
+            "V_max": p.V_max,
+        }
+        #: Per joint (columns), the rows of :data:`COEFF_NAMES`: the initial current's weights
+        #: give ``i_mean = i_ss + (i_0 - i_ss) * mean`` and ``i_end = i_ss + (i_0 - i_ss) *
+        #: decay``; the torque gain is ``N Kt``.
+        self.coeffs = np.ascontiguousarray(np.stack([values[name] for name in COEFF_NAMES]))
         #: Armature currents (A), the drive's state; updated in place, in ``current`` if given
         #: (see :func:`crs_gym.buffers.state_array`).
         self.current = state_array(current, (p.n_joints,), "current")
@@ -188,7 +201,7 @@ def amplify_into(command, scale, coeffs, volts, clipped):  # pragma: no cover - 
     nothing written, for a NaN/inf input.
     """
     n = volts.shape[0]
-    v_max = coeffs[-1]
+    v_max = coeffs[C_V_MAX]
     for j in range(n):
         if not np.isfinite(command[j] * scale[j]):
             return False
@@ -205,7 +218,9 @@ def drive_step_into(volts, qd, current, coeffs, tau, i_mean, limited):  # pragma
     ``limited``; ``current`` (the state) is updated in place. ``coeffs`` is
     :attr:`MotorDrive.coeffs`."""
     for j in range(volts.shape[0]):
-        emf, R, mean, decay, i_max, gain, N, b, Fc, wc = coeffs[:10, j]
+        emf, R, i_max, N = coeffs[C_EMF, j], coeffs[C_R, j], coeffs[C_I_MAX, j], coeffs[C_N, j]
+        mean, decay, gain = coeffs[C_MEAN, j], coeffs[C_DECAY, j], coeffs[C_GAIN, j]
+        b, Fc, wc = coeffs[C_B, j], coeffs[C_FC, j], coeffs[C_WC, j]
         i_ss = (volts[j] - emf * qd[j]) / R
         delta = current[j] - i_ss
         i_m = i_ss + delta * mean

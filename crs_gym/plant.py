@@ -21,10 +21,10 @@ import numpy as np
 import pinocchio as pin
 import pybullet as pb
 from numpy.typing import NDArray
-from pybullet_utils.bullet_client import BulletClient
 
 from crs_gym.assets import TRUE_URDF
 from crs_gym.buffers import state_array
+from crs_gym.bullet import connect
 from crs_gym.kinematics import TOOL_FRAME
 from crs_gym.motor import MotorParams
 
@@ -60,7 +60,7 @@ class A460Plant:
         state: NDArray[np.float64] | None = None,
     ) -> None:
         self.dt = float(dt)
-        self.client = BulletClient(connection_mode=pb.GUI if gui else pb.DIRECT)
+        self.client = connect(gui)
         c = self.client
         self._cid = c._client
         if gui:
@@ -100,8 +100,18 @@ class A460Plant:
         self._pack_state = functools.partial(_PACK_STATE, memoryview(self.state.reshape(6)), 0)
 
     def set_payload(self, kg: float) -> None:
-        """Attach a point-like payload of ``kg`` at the tool flange (0 removes it)."""
-        if not (isinstance(kg, (int, float, np.floating)) and np.isfinite(kg) and kg >= 0):
+        """Attach a point-like payload of ``kg`` at the tool flange (0 removes it).
+
+        :raises TypeError: for a ``kg`` that is not a real number.
+        :raises ValueError: for a negative or non-finite one.
+        """
+        if isinstance(kg, (bool, np.bool_)) or not isinstance(
+            kg, (int, float, np.integer, np.floating)
+        ):
+            raise TypeError(
+                f"payload_kg={kg!r} must be a real number (kg), got {type(kg).__name__}"
+            )
+        if not (np.isfinite(kg) and kg >= 0):
             raise ValueError(f"payload_kg={kg!r} must be a finite number >= 0 (kg)")
         kg = float(kg)
         inertia = 0.4 * kg * PAYLOAD_RADIUS**2

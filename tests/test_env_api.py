@@ -293,16 +293,22 @@ def test_frame_skip_holds_the_action_and_averages_the_reward() -> None:
     assert A460Env.metadata["render_fps"] == 1000  # the class's dict is not mutated
 
 
-def test_reward_is_negative_tracking_and_effort() -> None:
-    env = gym.make(FIG8, reward_weights=(1.0, 0.0), sensor_noise=0.0)
+def test_reward_equals_tracking_and_effort_computed_from_info() -> None:
+    """Without noise the measured angle is the true one (info) rounded to a count; the reward
+    is then fixed by info, the reference and the weights."""
+    weights = (2.0, 0.5)
+    env = gym.make(FIG8, reward_weights=weights, sensor_noise=0.0)
     obs, _ = env.reset(seed=0)
-    obs, reward, *_ = env.step(pd_volts(obs))
-    error_deg = np.rad2deg(obs[6:9].astype(float) - obs[0:3].astype(float))
-    assert reward == pytest.approx(-np.sum(error_deg**2), rel=1e-3, abs=1e-6)
-    env = gym.make(FIG8, reward_weights=(0.0, 1.0))
-    env.reset(seed=0)
-    _, reward, *_ = env.step(np.array([32.0, 0.0, -16.0], dtype=np.float32))
-    assert reward == pytest.approx(-(1.0 + 0.25))
+    ref, res = env.unwrapped.reference, 2 * np.pi / 400_000
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        action = pd_volts(obs) + rng.uniform(-3.0, 3.0, 3).astype(np.float32)
+        obs, reward, _, _, info = env.step(action)
+        q_meas = res * np.round(info["q"] / res)
+        error_deg = np.rad2deg(ref.sample(info["step"])[:3] - q_meas)
+        effort = np.sum((info["volts"] / 32.0) ** 2)
+        expected = -weights[0] * np.sum(error_deg**2) - weights[1] * effort
+        assert reward == pytest.approx(expected, rel=1e-9, abs=1e-12)
 
 
 def test_rgb_array_render_shows_the_arm() -> None:
@@ -342,9 +348,11 @@ def test_bad_arguments_raise_clear_errors(kwargs: dict, message: str) -> None:
 def test_bad_payload_and_reset_options_raise() -> None:
     env = gym.make(FIG8).unwrapped
     env.reset(seed=0)
-    for bad in (-0.1, float("nan"), "heavy"):
+    for bad in (-0.1, float("nan")):
         with pytest.raises(ValueError, match="payload_kg"):
             env.set_payload(bad)
+    with pytest.raises(TypeError, match="payload_kg='heavy' must be a real number"):
+        env.set_payload("heavy")
     with pytest.raises(ValueError, match="unknown reset option"):
         env.reset(options={"payload": 1.0})
     _, info = env.reset(options={"payload_kg": 1.5})

@@ -14,7 +14,7 @@ from crs_gym.kinematics import ArmKinematics
 from crs_gym.motor import A460_MOTOR, MotorDrive
 from crs_gym.plant import PAYLOAD_RADIUS, A460Plant
 from crs_gym.sensors import A460_COUNTS_PER_REV, Encoders
-from crs_gym.trajectory import Figure8, build_reference
+from crs_gym.trajectory import Figure8, VerticalCircle, build_reference
 from tests.helpers import FIG8
 
 RNG = np.random.default_rng(1234)
@@ -171,18 +171,49 @@ def test_encoders_quantise_and_differentiate() -> None:
     assert np.all((spread > 4.0) & (spread < 6.0))
 
 
-def test_reference_has_analytic_derivatives_and_starts_at_rest() -> None:
+def _pinocchio_tool_position(q: np.ndarray) -> np.ndarray:
+    """Forward kinematics by Pinocchio's frame placements, independent of the closed form."""
+    model = pin.buildModelFromUrdf(str(TRUE_URDF))
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    return data.oMf[model.getFrameId("tool")].translation.copy()
+
+
+@pytest.mark.parametrize("path", [Figure8(), VerticalCircle()], ids=["figure8", "circle"])
+def test_reference_has_analytic_derivatives_and_starts_at_rest(path) -> None:
+    """q_d from the IK; qd_d and qdd_d against central differences of those q_d."""
     kin = ArmKinematics()
-    ref = build_reference(Figure8(), kin, Tc=8.0, dt=1e-3, lead_in=1.0)
+    ref = build_reference(path, kin, Tc=8.0, dt=1e-3, lead_in=1.0)
     rows = ref.rows
     np.testing.assert_array_equal(rows[0, 3:9], 0.0)  # at rest, no acceleration
-    qd_fd = np.gradient(rows[:, 0:3], 1e-3, axis=0)
-    qdd_fd = np.gradient(rows[:, 3:6], 1e-3, axis=0)
-    np.testing.assert_allclose(qd_fd[1:-1], rows[1:-1, 3:6], atol=1e-6)
-    np.testing.assert_allclose(qdd_fd[1:-1], rows[1:-1, 6:9], atol=1e-3)
+    # central differences of q: O(dt^2) truncation, far below the tolerances at this Tc
+    qd_fd = (rows[2:, 0:3] - rows[:-2, 0:3]) / 2e-3
+    qdd_fd = (rows[2:, 0:3] - 2 * rows[1:-1, 0:3] + rows[:-2, 0:3]) / 1e-6
+    np.testing.assert_allclose(qd_fd, rows[1:-1, 3:6], atol=1e-6)
+    np.testing.assert_allclose(qdd_fd, rows[1:-1, 6:9], atol=1e-3)
     for row in rows[::400]:
-        np.testing.assert_allclose(kin.fk(row[:3]), row[9:12], atol=1e-12)
-    # y runs at twice the frequency of x: its spectrum peaks at the second harmonic
+        np.testing.assert_allclose(_pinocchio_tool_position(row[:3]), row[9:12], atol=1e-12)
+
+
+def test_circle_lies_on_its_circle_in_its_plane() -> None:
+    """Every desired point of the circle: x = 0.55 m, distance 0.08 m from (y, z) = (0, 0.40) m,
+    and one full turn per cycle."""
+    ref = build_reference(VerticalCircle(), ArmKinematics(), Tc=8.0, dt=1e-3, lead_in=1.0)
+    x_d = ref.rows[:, 9:12]
+    np.testing.assert_allclose(x_d[:, 0], 0.55, atol=1e-15)
+    np.testing.assert_allclose(np.hypot(x_d[:, 1], x_d[:, 2] - 0.40), 0.08, atol=1e-15)
+    angle = np.unwrap(np.arctan2(ref.cycle[:, 10], -(ref.cycle[:, 11] - 0.40)))
+    assert angle[-1] - angle[0] == pytest.approx(2 * np.pi * (1 - 1 / 8000), abs=1e-9)
+
+
+def test_closed_form_forward_kinematics_matches_pinocchio() -> None:
+    kin = ArmKinematics()
+    for q in RNG.uniform(-2.0, 2.0, (100, 3)):
+        np.testing.assert_allclose(kin.fk(q), _pinocchio_tool_position(q), atol=1e-12)
+
+
+def test_figure8_spectrum_has_y_at_twice_the_frequency_of_x() -> None:
+    ref = build_reference(Figure8(), ArmKinematics(), Tc=8.0, dt=1e-3, lead_in=1.0)
     cycle = ref.cycle[:, 9:12]
     spectrum_x = np.abs(np.fft.rfft(cycle[:, 0] - cycle[:, 0].mean()))
     spectrum_y = np.abs(np.fft.rfft(cycle[:, 1] - cycle[:, 1].mean()))

@@ -5,17 +5,18 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import gymnasium as gym
-import numba
 import numpy as np
 from gymnasium import spaces
 from gymnasium.wrappers import TimeLimit
 from numpy.typing import NDArray
 
+from crs_gym.envs import args
+from crs_gym.envs import memory as m
 from crs_gym.kinematics import ArmKinematics
-from crs_gym.motor import A460_MOTOR, MotorDrive, MotorParams, amplify_into, drive_step_into
+from crs_gym.motor import A460_MOTOR, MotorDrive, MotorParams
 from crs_gym.plant import A460Plant
-from crs_gym.sensors import A460_COUNTS_PER_REV, Encoders, read_into
-from crs_gym.trajectory import Figure8, VerticalCircle, build_reference, row_index
+from crs_gym.sensors import A460_COUNTS_PER_REV, Encoders
+from crs_gym.trajectory import Figure8, VerticalCircle, build_reference
 
 DT = 1e-3
 PATHS = {"figure8": Figure8, "circle": VerticalCircle}
@@ -23,20 +24,13 @@ _Q_MARGIN = 0.2  # rad beyond the joint limits that the measured-angle bounds al
 _QD_OBS_MAX = 10.0  # rad/s, bound of the measured velocity (a velocity register saturates here)
 _QDD_D_MAX = 50.0  # rad/s^2, the largest desired acceleration a trajectory may ask for
 _HUMAN_RENDER_EVERY = 20  # 1 ms steps between GUI updates in render_mode="human" (50 Hz)
-_ERROR_SCALE = np.deg2rad(1.0)  # rad; a 1 deg error on one joint costs 1 per step
-# The env's memory: one (_MEM_ROWS, 3) float block, so the compiled step takes few arguments.
-# Rows 0-6 are the info arrays (copied out once a step): the plant's state q, qd, the tool
-# position and its target, the drive torque, volts and mean current; then the drive's and the
-# encoders' state, and constants copied in at construction (action scale, encoder parameters,
-# drive coefficients, and the reward, safety and observation constants of _score/_observe).
-_Q, _QD, _X, _X_D, _TAU, _VOLTS, _CURRENT, _I_DRIVE, _Q_MEAS, _QD_MEAS, _SCALE, _ENC = range(12)
-_N_INFO = 7
-_COEFFS = 12  # 11 rows: MotorDrive.coeffs
-_CONSTS = 23  # 16 rows: see _score and _observe
-_MEM_ROWS = 39
-_CLIPPED, _LIMITED = range(2)  # rows of the flag block
 # Action dtypes the compiled step takes as they are (others are converted first).
 _NATIVE_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
+# The info rows of the memory block (crs_gym.envs.memory.INFO_LAYOUT), bound once.
+_Q, _QD, _X, _X_D, _TAU, _VOLTS, _CURRENT = (
+    m.SPANS[name][0] for name in ("q", "qd", "x", "x_d", "tau", "volts", "current")
+)
+_CLOSED = "the env is closed: make a new one (close() released its PyBullet client)"
 
 
 class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
@@ -104,7 +98,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     | kwarg | default | meaning |
     |-------|---------|---------|
     | trajectory | "figure8" | ``"figure8"`` (the paper's, horizontal) or ``"circle"`` (vertical) |
-    | Tc | 8.0 | period of one cycle (s), a multiple of 1 ms |
+    | Tc | 8.0 | period of one cycle (s), a multiple of 1 ms; long ones computed as needed |
     | n_cycles | 1 | cycles per episode; ``None`` for an endless episode |
     | lead_in | 1.0 | smooth start from rest before cycle 0 (s), a multiple of 1 ms |
     | path_params | None | path geometry overrides, e.g. ``{"center": (0.57, 0, 0.3), "a": 0.1}`` |
@@ -118,6 +112,10 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     | normalize_action | False | actions in [-1, 1] (fractions of the supply), for RL |
     | render_mode | None | ``"rgb_array"`` (headless) or ``"human"`` (PyBullet GUI) |
     | width, height | 480, 360 | rendered frame size (pixels) |
+
+    Arguments of the wrong type raise ``TypeError`` naming the argument and the type expected;
+    of the right type but out of range, ``ValueError`` naming the value. After :meth:`close`,
+    ``step``, ``reset`` and ``render`` raise ``RuntimeError``.
     """
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -145,113 +143,64 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         height: int = 360,
     ) -> None:
         self._init_kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
-        if trajectory not in PATHS:
-            raise ValueError(f"trajectory={trajectory!r} must be one of {sorted(PATHS)}")
-        if n_cycles is not None and not (isinstance(n_cycles, (int, np.integer)) and n_cycles >= 1):
-            raise ValueError(f"n_cycles={n_cycles!r} must be an int >= 1 or None")
-        if not (isinstance(frame_skip, (int, np.integer)) and frame_skip >= 1):
-            raise ValueError(f"frame_skip={frame_skip!r} must be an int >= 1")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode={render_mode!r} must be None or one of "
-                f"{self.metadata['render_modes']}"
-            )
-        weights = np.asarray(reward_weights, dtype=np.float64)
-        if weights.shape != (2,) or not np.all(np.isfinite(weights)) or np.any(weights < 0):
-            raise ValueError(f"reward_weights={reward_weights!r} must be two finite numbers >= 0")
-        if not (np.isfinite(reset_noise_scale) and reset_noise_scale >= 0):
-            raise ValueError(
-                f"reset_noise_scale={reset_noise_scale!r} must be a finite number >= 0"
-            )
-        if not max_joint_speed > 0:
-            raise ValueError(f"max_joint_speed={max_joint_speed!r} must be > 0 (rad/s)")
-        for name, value in (("width", width), ("height", height)):
-            if not (isinstance(value, (int, np.integer)) and value >= 16):
-                raise ValueError(f"{name}={value!r} must be an int >= 16 (pixels)")
-        try:
-            path = PATHS[trajectory](**(path_params or {}))
-        except TypeError as err:
-            raise ValueError(
-                f"path_params={path_params!r} do not fit the {trajectory!r} path: {err}"
-            ) from err
-
+        self.plant = None  # until the arguments are checked: close() is then a no-op
+        path = args.check_arguments(PATHS, self.metadata["render_modes"], **self._init_kwargs)
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / (DT * frame_skip))}
         self.render_mode = render_mode
         self.dt = DT * frame_skip
         self.frame_skip = int(frame_skip)
         self.n_cycles = None if n_cycles is None else int(n_cycles)
-        self.reward_weights = weights
+        self.reward_weights = np.array(reward_weights, dtype=np.float64)
         self.reset_noise_scale = float(reset_noise_scale)
         self.max_joint_speed = float(max_joint_speed)
         self.width, self.height = int(width), int(height)
         self.motor = A460_MOTOR if motor is None else motor
 
         kin = ArmKinematics()
-        self.reference = build_reference(path, kin, Tc, DT, lead_in)
-        if np.abs(self.reference.rows[:, 6:9]).max() > _QDD_D_MAX:
-            raise ValueError(
-                f"the trajectory needs joint accelerations above {_QDD_D_MAX} rad/s^2: "
-                "choose a longer Tc"
-            )
+        self.reference = build_reference(
+            path, kin, float(Tc), DT, float(lead_in), max_acceleration=_QDD_D_MAX
+        )
         self.Tc = float(Tc)
         self.joint_lower, self.joint_upper = kin.lower, kin.upper
 
-        mem = self._mem = np.zeros((_MEM_ROWS, 3))
-        self.plant = A460Plant(self.motor, DT, gui=render_mode == "human", state=mem[_Q : _QD + 1])
-        self.drive = MotorDrive(self.motor, DT, current=mem[_I_DRIVE])
-        self.encoders = Encoders(
-            A460_COUNTS_PER_REV, sensor_noise, DT, reading=mem[_Q_MEAS : _QD_MEAS + 1]
+        self._mem = mem = m.new_block()
+        rows = m.views(mem)
+        self.plant = A460Plant(
+            self.motor, DT, gui=render_mode == "human", state=mem[m.STATE : m.STATE_END]
         )
+        self.drive = MotorDrive(self.motor, DT, current=rows["i_drive"])
+        self.encoders = Encoders(A460_COUNTS_PER_REV, sensor_noise, DT, reading=rows["reading"])
         self._payload_default = float(payload_kg)
         self.plant.set_payload(self._payload_default)
 
         self.normalize_action = bool(normalize_action)
-        mem[_SCALE] = self.motor.V_max if normalize_action else 1.0
-        a_max = (self.motor.V_max / mem[_SCALE]).astype(np.float32)
+        rows["scale"][:] = self.motor.V_max if normalize_action else 1.0
+        a_max = (self.motor.V_max / rows["scale"]).astype(np.float32)
         self.action_space = spaces.Box(-a_max, a_max, dtype=np.float32)
         pi = np.float32(np.pi)
-        lo = np.concatenate(
-            [
-                self.joint_lower - _Q_MARGIN,
-                [-_QD_OBS_MAX] * 3,
-                self.joint_lower,
-                [-pi] * 3,
-                [-_QDD_D_MAX] * 3,
-            ]
-        )
-        hi = np.concatenate(
-            [
-                self.joint_upper + _Q_MARGIN,
-                [_QD_OBS_MAX] * 3,
-                self.joint_upper,
-                [pi] * 3,
-                [_QDD_D_MAX] * 3,
-            ]
-        )
+        lo = [self.joint_lower - _Q_MARGIN, [-_QD_OBS_MAX] * 3, self.joint_lower, [-pi] * 3,
+              [-_QDD_D_MAX] * 3]  # fmt: skip
+        hi = [self.joint_upper + _Q_MARGIN, [_QD_OBS_MAX] * 3, self.joint_upper, [pi] * 3,
+              [_QDD_D_MAX] * 3]  # fmt: skip
         self.observation_space = spaces.Box(
-            lo.astype(np.float32), hi.astype(np.float32), dtype=np.float32
+            np.concatenate(lo).astype(np.float32),
+            np.concatenate(hi).astype(np.float32),
+            dtype=np.float32,
         )
-        mem[_ENC] = self.encoders.params
-        mem[_COEFFS:_CONSTS] = self.drive.coeffs
-        mem[_CONSTS:] = np.vstack(
-            [
-                self.motor.V_max,
-                [weights[0], weights[1], 0.0],
-                self.joint_lower,
-                self.joint_upper,
-                np.full(3, self.max_joint_speed),
-                [kin.shoulder_height, kin.upper_arm, kin.forearm],
-                self.observation_space.low.reshape(5, 3),
-                self.observation_space.high.reshape(5, 3),
-            ]
-        )
+        rows["encoder"][:] = self.encoders.params
+        rows["drive"][:] = self.drive.coeffs
+        rows["weights"][:2] = self.reward_weights
+        rows["lower"][:], rows["upper"][:] = self.joint_lower, self.joint_upper
+        rows["speed_limit"][:] = self.max_joint_speed
+        rows["geometry"][:] = kin.geometry
+        rows["obs_low"][:] = self.observation_space.low.reshape(5, 3)
+        rows["obs_high"][:] = self.observation_space.high.reshape(5, 3)
+        self._rows = rows
         # Written in place every step and copied out for the caller (observation, info), so
         # nothing the caller holds changes later.
-        self._info_rows = mem[:_N_INFO]
+        self._info_rows = mem[: m.N_INFO]
         self._flags = np.zeros((2, 3), dtype=np.bool_)
-        self._tau = mem[_TAU]
         self._obs = np.zeros(15, dtype=np.float32)
-        self._rows, self._n_lead = self.reference.rows, self.reference.n_lead
         self._k = 0
         self._markers: list[int] = []
 
@@ -260,6 +209,8 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         """Start at rest on the reference; ``options={"payload_kg": m}`` sets the payload."""
+        if self.plant is None:
+            raise RuntimeError(_CLOSED)
         super().reset(seed=seed)
         options = options or {}
         unknown = set(options) - {"payload_kg"}
@@ -267,18 +218,19 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             raise ValueError(f"unknown reset option(s) {sorted(unknown)}; valid: ['payload_kg']")
         self.plant.set_payload(options.get("payload_kg", self._payload_default))
         self._k = 0
-        q0 = self.reference.sample(0)[:3].copy()
+        ref = self.reference.sample(0)
+        q0 = ref[:3].copy()
         if self.reset_noise_scale > 0:
             q0 += self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, 3)
         self.plant.reset(q0, np.zeros(3))
         self.drive.reset()
         self.encoders.reset(q0, self.np_random)
-        ref = self.reference.sample(0)
-        mem = self._mem
-        mem[_X:_I_DRIVE] = 0.0
+        mem, rows = self._mem, self._rows
+        mem[m.X : m.I_DRIVE] = 0.0
         self._flags[:] = False
-        mem[_X], mem[_X_D] = self.plant.tool_position(), ref[9:12]
-        _observe(self.encoders.reading, ref, mem[_CONSTS:], self._obs)
+        rows["x_d"][:] = ref[9:12]
+        m.tool_position_into(rows["q"], rows["geometry"], rows["x"])
+        m.observe_into(rows["reading"], ref, rows["obs_low"], rows["obs_high"], self._obs)
         if self.render_mode == "human":
             self.render()
         return self._obs.copy(), self._get_info()
@@ -288,27 +240,39 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """Hold the voltages ``action`` for ``frame_skip`` steps of 1 ms."""
         # Runs once per millisecond of simulated time: locals instead of attribute lookups, and
-        # all the arithmetic in two compiled calls around the physics (see _actuate, _sense).
+        # all the arithmetic in two compiled calls around the physics (memory.actuate, .sense).
+        plant = self.plant
+        if plant is None:
+            raise RuntimeError(_CLOSED)
         if not (
             type(action) is np.ndarray and action.shape == (3,) and action.dtype in _NATIVE_FLOATS
         ):
             action = self._check_action(action)  # converts, or raises for a wrong shape
         mem, flags, obs = self._mem, self._flags, self._obs
-        if not _actuate(action, mem, flags):
+        if not m.actuate(action, mem, flags):
             raise ValueError(f"action {action.tolist()} must be finite voltages (V)")
-        plant, encoders, rng, tau = self.plant, self.encoders, self.np_random, self._tau
-        rows, n_lead = self._rows, self._n_lead
+        encoders, rng, tau, reference = (
+            self.encoders,
+            self.np_random,
+            self._rows["tau"],
+            self.reference,
+        )
+        n_lead, n_rows = reference.n_lead, reference.n_rows
+        table, base = reference.window(self._k + 1)
+        stored = reference.stored
         reward = 0.0
         k = self._k
         k_end = k + self.frame_skip
         while True:
             plant.step(tau)
             k += 1
-            r, violation = _sense(mem, encoders.draw(rng), rows, k, n_lead, obs)
+            if not stored:
+                table, base = reference.window(k)
+            r, violation = m.sense(mem, encoders.draw(rng), table, k, n_lead, n_rows, base, obs)
             reward += r
             if violation or k == k_end:
                 break
-            _drive(mem, flags)  # the held volts again
+            m.drive(mem, flags)  # the held volts again
         steps_done = k - self._k
         self._k = k
         info = self._get_info()
@@ -329,6 +293,8 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def set_payload(self, kg: float) -> None:
         """Change the tool payload now, mid-episode included (the nominal model is not told)."""
+        if self.plant is None:
+            raise RuntimeError(_CLOSED)
         self.plant.set_payload(kg)
 
     # ------------------------------------------------------------------ parts
@@ -370,14 +336,16 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             "tau": sig[_TAU],
             "volts": sig[_VOLTS],
             "current": sig[_CURRENT],
-            "volts_clipped": flags[_CLIPPED],
-            "current_limited": flags[_LIMITED],
+            "volts_clipped": flags[m.CLIPPED],
+            "current_limited": flags[m.LIMITED],
             "payload_kg": self.plant.payload_kg,
         }
 
     # ------------------------------------------------------------------ render / lifecycle
     def render(self) -> NDArray[np.uint8] | None:
         """An RGB frame (``rgb_array``) with the path in grey and the current target in red."""
+        if self.plant is None:
+            raise RuntimeError(_CLOSED)
         if self.render_mode is None:
             gym.logger.warn(
                 "render() called with render_mode=None; pass render_mode='rgb_array' to make()"
@@ -385,7 +353,9 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             return None
         if not self._markers:
             self.plant.add_floor()
-            path = self.reference.cycle[:: max(1, self.reference.n_cycle // 60), 9:12]
+            ref = self.reference
+            picks = range(ref.n_lead, ref.n_rows, max(1, ref.n_cycle // 60))
+            path = np.array([ref.sample(k)[9:12] for k in picks])
             self._markers = self.plant.add_markers(path, 0.006, (0.3, 0.3, 0.3, 1.0))
             self._markers += self.plant.add_markers(path[:1], 0.015, (0.9, 0.1, 0.1, 1.0))
         self.plant.move_marker(self._markers[-1], self.reference.sample(self._k)[9:12])
@@ -394,12 +364,14 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         return None
 
     def close(self) -> None:
-        """Release the PyBullet client."""
+        """Release the PyBullet client; a second call does nothing."""
         if getattr(self, "plant", None) is not None:
             self.plant.close()
             self.plant = None
 
     def __getstate__(self) -> dict[str, Any]:
+        if self.plant is None:
+            raise RuntimeError(_CLOSED)
         rng = self._np_random.bit_generator.state if self._np_random is not None else None
         return {
             "kwargs": self._init_kwargs,
@@ -424,98 +396,6 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if state["rng"] is not None:
             self._np_random = np.random.Generator(np.random.PCG64())
             self._np_random.bit_generator.state = state["rng"]
-
-
-@numba.njit(cache=True)
-def _actuate(action, mem, flags):  # pragma: no cover - compiled
-    """The amplifier's volts and clip flags for ``action`` and the first drive period at them;
-    False, with nothing changed, for a non-finite action."""
-    coeffs = mem[_COEFFS:_CONSTS]
-    if not amplify_into(action, mem[_SCALE], coeffs, mem[_VOLTS], flags[_CLIPPED]):
-        return False
-    _drive(mem, flags)
-    return True
-
-
-@numba.njit(cache=True)
-def _drive(mem, flags):  # pragma: no cover - compiled
-    """One drive period at the held volts: torque, mean current and current-limit flags."""
-    drive_step_into(
-        mem[_VOLTS],
-        mem[_QD],
-        mem[_I_DRIVE],
-        mem[_COEFFS:_CONSTS],
-        mem[_TAU],
-        mem[_CURRENT],
-        flags[_LIMITED],
-    )
-
-
-@numba.njit(cache=True)
-def _sense(mem, normal, rows, k, n_lead, obs):  # pragma: no cover - compiled
-    """Everything after physics step ``k``, in one compiled call: the encoder reading (with
-    noise ``normal``), the reward and safety check (:func:`_score`) against the reference row
-    of step ``k``, the tool position and target for ``info``, and the observation. Returns the
-    step's reward and violation code."""
-    ref = rows[row_index(k, n_lead, rows.shape[0])]
-    reading = mem[_Q_MEAS : _QD_MEAS + 1]
-    read_into(mem[_Q], normal, mem[_ENC], reading)
-    mem[_X_D] = ref[9:12]
-    consts = mem[_CONSTS:]
-    reward, violation = _score(ref, reading[0], mem[_VOLTS], mem[_Q : _QD + 1], consts, mem[_X])
-    _observe(reading, ref, consts, obs)
-    return reward, violation
-
-
-@numba.njit(cache=True)
-def _observe(reading, ref, consts, obs):  # pragma: no cover - compiled
-    """The flat float32 observation (layout :data:`crs_gym.layout.OBS_SLICES`) from the
-    encoders' ``reading``
-    and the reference row, clipped to its bounds: rows 6-10 (low) and 11-15 (high) of
-    ``consts``, three entries a row."""
-    for j in range(3):
-        obs[j] = reading[0, j]
-        obs[3 + j] = reading[1, j]
-    for j in range(9):
-        obs[6 + j] = ref[j]
-    for j in range(15):
-        lo, hi = consts[6 + j // 3, j % 3], consts[11 + j // 3, j % 3]
-        obs[j] = min(max(obs[j], lo), hi)
-
-
-@numba.njit(cache=True)
-def _score(ref, q_meas, volts, state, params, x):  # pragma: no cover - compiled
-    """Reward of one 1 ms step (see the class docstring) and the first safety violation; writes
-    the tool position into ``x``.
-
-    ``params`` rows: supply volts, ``(w_track, w_effort, -)``, lower and upper joint limits,
-    speed limit, geometry (shoulder height, upper arm, forearm); later rows are not read. The
-    violation code is 0 for none, ``j + 1`` for joint ``j`` beyond a limit and ``-(j + 1)`` for
-    joint ``j`` over the speed limit. The tool position is the closed-form forward kinematics of
-    :class:`~crs_gym.kinematics.ArmKinematics`, which the tests check against PyBullet.
-    """
-    q, qd = state[0], state[1]
-    track = 0.0
-    effort = 0.0
-    for j in range(3):
-        e = (ref[j] - q_meas[j]) / _ERROR_SCALE
-        u = volts[j] / params[0, j]
-        track += e * e
-        effort += u * u
-    violation = 0
-    for j in range(3):
-        if q[j] < params[2, j] or q[j] > params[3, j]:
-            violation = j + 1
-            break
-        if abs(qd[j]) > params[4, j]:
-            violation = -(j + 1)
-            break
-    h, l2, l3 = params[5, 0], params[5, 1], params[5, 2]
-    reach = l2 * np.sin(q[1]) + l3 * np.sin(q[1] + q[2])
-    x[0] = reach * np.cos(q[0])
-    x[1] = reach * np.sin(q[0])
-    x[2] = h + l2 * np.cos(q[1]) + l3 * np.cos(q[1] + q[2])
-    return -(params[1, 0] * track + params[1, 1] * effort), violation
 
 
 def make_a460(**kwargs: Any) -> gym.Env[NDArray[np.float32], NDArray[np.float32]]:

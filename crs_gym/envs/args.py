@@ -1,0 +1,158 @@
+"""Checks of the env's keyword arguments: the type first (``TypeError``), then the range
+(``ValueError``), each message naming the argument, the value and what was expected."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from crs_gym.bullet import check_display
+from crs_gym.motor import MotorParams
+
+
+def _type_error(name: str, value: Any, expected: str) -> TypeError:
+    return TypeError(f"{name}={value!r} must be {expected}, got {type(value).__name__}")
+
+
+def real(name: str, value: Any) -> float:
+    """``value`` as a float; ints and numpy numbers count, bools and strings do not.
+
+    :raises TypeError: for anything but a real number.
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
+        raise _type_error(name, value, "a real number (float)")
+    return float(value)
+
+
+def integer(name: str, value: Any) -> int:
+    """``value`` as an int; numpy integers count, floats and bools do not.
+
+    :raises TypeError: for anything but an integer.
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise _type_error(name, value, "an int")
+    return int(value)
+
+
+def flag(name: str, value: Any) -> bool:
+    """``value`` as a bool.
+
+    :raises TypeError: for anything but a bool.
+    """
+    if not isinstance(value, (bool, np.bool_)):
+        raise _type_error(name, value, "a bool")
+    return bool(value)
+
+
+def text(name: str, value: Any, optional: bool = False) -> str | None:
+    """``value``, a str (or None when ``optional``).
+
+    :raises TypeError: for anything else.
+    """
+    if value is None and optional:
+        return None
+    if not isinstance(value, str):
+        raise _type_error(name, value, "a str or None" if optional else "a str")
+    return value
+
+
+def mapping(name: str, value: Any) -> dict[str, Any]:
+    """``value`` (a mapping, or None for an empty one) as a dict.
+
+    :raises TypeError: for anything else.
+    """
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise _type_error(name, value, "a mapping (dict) or None")
+    return dict(value)
+
+
+def reals(name: str, value: Any, n: int) -> tuple[float, ...]:
+    """``value``, a sequence of ``n`` real numbers, as a tuple of floats.
+
+    :raises TypeError: for a str, a non-sequence or non-numbers in it.
+    :raises ValueError: for a sequence of another length.
+    """
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        raise _type_error(name, value, f"a sequence of {n} real numbers")
+    items = list(np.asarray(value).ravel()) if isinstance(value, np.ndarray) else list(value)
+    out = tuple(real(f"{name} entry", v) for v in items)
+    if len(out) != n:
+        raise ValueError(f"{name}={value!r} must hold {n} numbers, got {len(out)}")
+    return out
+
+
+def at_least(name: str, value: float, low: float, unit: str = "", strict: bool = False) -> float:
+    """``value`` if it is finite and ``>= low`` (``> low`` when ``strict``).
+
+    :raises ValueError: otherwise.
+    """
+    ok = np.isfinite(value) and (value > low if strict else value >= low)
+    if not ok:
+        bound = f"{'>' if strict else '>='} {low:g}"
+        raise ValueError(f"{name}={value!r} must be a finite number {bound}{unit}")
+    return value
+
+
+def check_arguments(
+    paths: Mapping[str, Callable[..., Any]], render_modes: Sequence[str], *,
+    trajectory: Any, Tc: Any, n_cycles: Any, lead_in: Any, path_params: Any,
+    payload_kg: Any, sensor_noise: Any, frame_skip: Any, reward_weights: Any,
+    reset_noise_scale: Any, max_joint_speed: Any, motor: Any, normalize_action: Any,
+    render_mode: Any, width: Any, height: Any,
+) -> Any:  # fmt: skip
+    """Check every argument of :class:`~crs_gym.envs.A460Env` (see its table): all types
+    first, then the ranges; returns the path they describe.
+
+    :param paths: trajectory name -> path class.
+    :param render_modes: the valid render modes.
+    :raises TypeError: for an argument of the wrong type, naming it and the type expected.
+    :raises ValueError: for a value out of range, naming it.
+    """
+    text("trajectory", trajectory)
+    for name, value in (("Tc", Tc), ("lead_in", lead_in), ("payload_kg", payload_kg),
+                        ("sensor_noise", sensor_noise), ("max_joint_speed", max_joint_speed),
+                        ("reset_noise_scale", reset_noise_scale)):  # fmt: skip
+        real(name, value)
+    for name, value in (("frame_skip", frame_skip), ("width", width), ("height", height)):
+        integer(name, value)
+    if n_cycles is not None:
+        integer("n_cycles", n_cycles)
+    params = mapping("path_params", path_params)
+    weights = reals("reward_weights", reward_weights, 2)
+    if motor is not None and not isinstance(motor, MotorParams):
+        raise TypeError(
+            f"motor={motor!r} must be a crs_gym.motor.MotorParams or None, "
+            f"got {type(motor).__name__}"
+        )
+    flag("normalize_action", normalize_action)
+    text("render_mode", render_mode, optional=True)
+
+    if trajectory not in paths:
+        raise ValueError(f"trajectory={trajectory!r} must be one of {sorted(paths)}")
+    if n_cycles is not None and n_cycles < 1:
+        raise ValueError(f"n_cycles={n_cycles!r} must be an int >= 1 or None")
+    if frame_skip < 1:
+        raise ValueError(f"frame_skip={frame_skip!r} must be an int >= 1")
+    if render_mode is not None and render_mode not in render_modes:
+        raise ValueError(f"render_mode={render_mode!r} must be None or one of {list(render_modes)}")
+    if not all(np.isfinite(w) and w >= 0 for w in weights):
+        raise ValueError(f"reward_weights={reward_weights!r} must be two finite numbers >= 0")
+    at_least("reset_noise_scale", reset_noise_scale, 0.0)
+    at_least("max_joint_speed", max_joint_speed, 0.0, " (rad/s)", strict=True)
+    for name, value in (("width", width), ("height", height)):
+        if value < 16:
+            raise ValueError(f"{name}={value!r} must be an int >= 16 (pixels)")
+    if render_mode == "human":
+        check_display()
+    try:
+        return paths[trajectory](**params)
+    except TypeError as err:
+        raise ValueError(
+            f"path_params={path_params!r} do not fit the {trajectory!r} path: {err}"
+        ) from err

@@ -1,0 +1,180 @@
+"""The env's per-step memory and the compiled step that reads and writes it.
+
+Every number one 1 ms step touches lives in one ``(N_ROWS, 3)`` float block, so the compiled
+calls take few arguments (unboxing each array argument costs more than the arithmetic). The
+block's rows are laid out by one table, :data:`LAYOUT`: the row constants the kernels use, the
+named views the env fills (:func:`views`) and the block itself (:func:`new_block`) all derive
+from it. The kernels live in this file so that a change of the table recompiles them (numba's
+cache is keyed on the source file of the function, and it bakes global constants in).
+
+One step is :func:`actuate` (amplifier and drive, before the physics) and :func:`sense`
+(after it), made of one kernel per concern: :func:`reward_of`, :func:`violation_of`,
+:func:`crs_gym.kinematics.tool_position_into`, :func:`observe_into`.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from crs_gym.kinematics import tool_position_into
+from crs_gym.motor import C_V_MAX, DRIVE_ROWS, amplify_into, drive_step_into
+from crs_gym.sensors import read_into
+from crs_gym.trajectory import row_index
+
+#: The first rows of the block, ``(name, rows, meaning)``: the info arrays, copied out together
+#: once a step under these names.
+INFO_LAYOUT: tuple[tuple[str, int, str], ...] = (
+    ("q", 1, "true joint angles (rad), the plant's state with qd"),
+    ("qd", 1, "true joint velocities (rad/s)"),
+    ("x", 1, "tool position (m)"),
+    ("x_d", 1, "desired tool position (m)"),
+    ("tau", 1, "joint torque from the drives (N m)"),
+    ("volts", 1, "applied volts (V)"),
+    ("current", 1, "mean motor current of the step (A)"),
+)
+#: The block's rows, in order, ``(name, rows, meaning)``.
+LAYOUT: tuple[tuple[str, int, str], ...] = (
+    *INFO_LAYOUT,
+    ("i_drive", 1, "armature current (A), the drive's state"),
+    ("reading", 2, "encoder reading: measured angles and velocities, the encoders' state"),
+    ("scale", 1, "volts per action unit"),
+    ("encoder", 1, "encoder parameters, crs_gym.sensors.Encoders.params"),
+    ("drive", DRIVE_ROWS, "drive coefficients, crs_gym.motor.MotorDrive.coeffs"),
+    ("weights", 1, "reward weights (w_track, w_effort, unused)"),
+    ("lower", 1, "lower joint limits (rad)"),
+    ("upper", 1, "upper joint limits (rad)"),
+    ("speed_limit", 1, "overspeed limit per joint (rad/s)"),
+    ("geometry", 1, "shoulder height, upper arm, forearm (m)"),
+    ("obs_low", 5, "observation lower bounds, 3 a row"),
+    ("obs_high", 5, "observation upper bounds, 3 a row"),
+)
+
+
+def _spans(layout: tuple[tuple[str, int, str], ...]) -> dict[str, tuple[int, int]]:
+    spans, start = {}, 0
+    for name, rows, _ in layout:
+        spans[name] = (start, start + rows)
+        start += rows
+    return spans
+
+
+#: Name -> (first row, end row) of :data:`LAYOUT`.
+SPANS = _spans(LAYOUT)
+#: Rows of the block.
+N_ROWS = max(stop for _, stop in SPANS.values())
+#: The info arrays' names (one row each) and the end of their rows.
+INFO_NAMES = tuple(name for name, _, _ in INFO_LAYOUT)
+N_INFO = len(INFO_LAYOUT)
+# The row constants of the kernels (compile-time constants for numba), from SPANS.
+Q, QD = SPANS["q"][0], SPANS["qd"][0]
+STATE, STATE_END = Q, SPANS["qd"][1]
+X, X_D = SPANS["x"][0], SPANS["x_d"][0]
+TAU, VOLTS, CURRENT = SPANS["tau"][0], SPANS["volts"][0], SPANS["current"][0]
+I_DRIVE = SPANS["i_drive"][0]
+READING, READING_END = SPANS["reading"]
+SCALE, ENCODER = SPANS["scale"][0], SPANS["encoder"][0]
+DRIVE, DRIVE_END = SPANS["drive"]
+V_MAX = DRIVE + C_V_MAX  # the supply, a row of the drive's coefficients
+WEIGHTS, LOWER, UPPER = SPANS["weights"][0], SPANS["lower"][0], SPANS["upper"][0]
+SPEED_LIMIT, GEOMETRY = SPANS["speed_limit"][0], SPANS["geometry"][0]
+OBS_LOW, OBS_LOW_END = SPANS["obs_low"]
+OBS_HIGH, OBS_HIGH_END = SPANS["obs_high"]
+#: Rows of the boolean flag block: the volts were clipped, the current was limited.
+CLIPPED, LIMITED = 0, 1
+#: Error of 1 deg on one joint costs 1 per step in the reward.
+ERROR_SCALE = np.deg2rad(1.0)
+
+
+def new_block() -> NDArray[np.float64]:
+    """A zeroed block of :data:`N_ROWS` rows of 3."""
+    return np.zeros((N_ROWS, 3))
+
+
+def views(block: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
+    """Name -> view of its rows (one row as shape ``(3,)``, several as ``(rows, 3)``)."""
+    out = {}
+    for name, (start, stop) in SPANS.items():
+        out[name] = block[start] if stop == start + 1 else block[start:stop]
+    return out
+
+
+@numba.njit(cache=True)
+def reward_of(q_d, q_meas, volts, v_max, weights):  # pragma: no cover - compiled
+    """Reward of one 1 ms step: ``-w_track |q_d - q_meas|^2 / (1 deg)^2 - w_effort |V/V_max|^2``."""
+    track = 0.0
+    effort = 0.0
+    for j in range(q_meas.shape[0]):
+        e = (q_d[j] - q_meas[j]) / ERROR_SCALE
+        u = volts[j] / v_max[j]
+        track += e * e
+        effort += u * u
+    return -(weights[0] * track + weights[1] * effort)
+
+
+@numba.njit(cache=True)
+def violation_of(q, qd, lower, upper, speed_limit):  # pragma: no cover - compiled
+    """The first safety violation: 0 for none, ``j + 1`` for joint ``j`` beyond a limit and
+    ``-(j + 1)`` for joint ``j`` faster than its speed limit."""
+    for j in range(q.shape[0]):
+        if q[j] < lower[j] or q[j] > upper[j]:
+            return j + 1
+        if abs(qd[j]) > speed_limit[j]:
+            return -(j + 1)
+    return 0
+
+
+@numba.njit(cache=True)
+def observe_into(reading, ref, low, high, obs):  # pragma: no cover - compiled
+    """The flat float32 observation (layout :data:`crs_gym.layout.OBS_SLICES`): the encoders'
+    ``reading`` and the first 9 entries of the reference row, clipped to ``low`` and ``high``
+    (``(5, 3)`` each)."""
+    for j in range(3):
+        obs[j] = reading[0, j]
+        obs[3 + j] = reading[1, j]
+    for j in range(9):
+        obs[6 + j] = ref[j]
+    for j in range(15):
+        obs[j] = min(max(obs[j], low[j // 3, j % 3]), high[j // 3, j % 3])
+
+
+@numba.njit(cache=True)
+def drive(mem, flags):  # pragma: no cover - compiled
+    """One drive period at the held volts: torque, mean current and current-limit flags."""
+    drive_step_into(
+        mem[VOLTS],
+        mem[QD],
+        mem[I_DRIVE],
+        mem[DRIVE:DRIVE_END],
+        mem[TAU],
+        mem[CURRENT],
+        flags[LIMITED],
+    )
+
+
+@numba.njit(cache=True)
+def actuate(action, mem, flags):  # pragma: no cover - compiled
+    """The amplifier's volts and clip flags for ``action`` and the first drive period at them;
+    False, with nothing changed, for a non-finite action."""
+    if not amplify_into(action, mem[SCALE], mem[DRIVE:DRIVE_END], mem[VOLTS], flags[CLIPPED]):
+        return False
+    drive(mem, flags)
+    return True
+
+
+@numba.njit(cache=True)
+def sense(mem, normal, rows, k, n_lead, n_rows, base, obs):  # pragma: no cover - compiled
+    """Everything after physics step ``k``: the encoder reading (with noise ``normal``), the
+    reward and the safety check against the reference row of step ``k`` (table row
+    ``row_index(k) - base`` of ``rows``), the tool position and target, and the observation.
+    Returns the step's reward and violation code (:func:`violation_of`)."""
+    ref = rows[row_index(k, n_lead, n_rows) - base]
+    reading = mem[READING:READING_END]
+    read_into(mem[Q], normal, mem[ENCODER], reading)
+    mem[X_D] = ref[9:12]
+    tool_position_into(mem[Q], mem[GEOMETRY], mem[X])
+    reward = reward_of(ref, reading[0], mem[VOLTS], mem[V_MAX], mem[WEIGHTS])
+    violation = violation_of(mem[Q], mem[QD], mem[LOWER], mem[UPPER], mem[SPEED_LIMIT])
+    observe_into(reading, ref, mem[OBS_LOW:OBS_LOW_END], mem[OBS_HIGH:OBS_HIGH_END], obs)
+    return reward, violation

@@ -1,0 +1,159 @@
+"""Safe inputs and lifecycle: long cycles in bounded memory, typed argument errors, a closed
+env, a GUI with no display, and a quiet stdout."""
+
+from __future__ import annotations
+
+import os
+import tracemalloc
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from crs_gym import trajectory
+from crs_gym.bullet import check_display, stdout_silenced
+from crs_gym.envs import A460Env
+from tests.helpers import FIG8, pd_volts
+
+
+def _rollout(steps: int, **kwargs) -> list[tuple]:
+    env = gym.make(FIG8, **kwargs)
+    obs, _ = env.reset(seed=4)
+    out = []
+    for _ in range(steps):
+        obs, reward, terminated, _, info = env.step(pd_volts(obs))
+        assert not terminated
+        out.append((obs.copy(), reward, info["q"].copy(), info["x_d"].copy()))
+    env.close()
+    return out
+
+
+def test_reference_computed_in_windows_is_bit_identical_to_the_stored_table(monkeypatch) -> None:
+    """Windows of 256 rows, crossing the lead-in's end and a cycle's wrap, change no bit."""
+    kwargs = {"Tc": 3.0, "lead_in": 0.5, "n_cycles": None}
+    stored = _rollout(4000, **kwargs)
+    monkeypatch.setattr(trajectory, "MAX_STORED_ROWS", 1000)
+    monkeypatch.setattr(trajectory, "WINDOW_ROWS", 256)
+    env = gym.make(FIG8, **kwargs)
+    assert not env.unwrapped.reference.stored
+    with pytest.raises(RuntimeError, match="more than the 1000 it stores"):
+        _ = env.unwrapped.reference.rows
+    windowed = _rollout(4000, **kwargs)
+    for a, b in zip(stored, windowed, strict=True):
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+
+
+def test_a_very_long_cycle_needs_bounded_memory_and_time() -> None:
+    """Tc = 1e5 s is 1e8 rows (9.6 GB as a table); the env needs a few MB and starts at once."""
+    tracemalloc.start()
+    try:
+        env = gym.make(FIG8, Tc=1e5, n_cycles=None)
+        obs, info = env.reset(seed=0)
+        for _ in range(5000):  # past the first window
+            obs, _, terminated, _, info = env.step(pd_volts(obs))
+            assert not terminated
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 30e6, peak
+    ref = env.unwrapped.reference
+    np.testing.assert_array_equal(info["x_d"], ref.compute(5000, 5001)[0, 9:12])
+    # at this Tc the path barely moves: the target is within 0.1 mm of the start after 5 s
+    assert np.linalg.norm(info["x_d"] - ref.compute(0, 1)[0, 9:12]) < 1e-4
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"Tc": "8"}, r"Tc='8' must be a real number \(float\), got str"),
+        ({"lead_in": None}, "lead_in=None must be a real number"),
+        ({"motor": "x"}, "motor='x' must be a crs_gym.motor.MotorParams or None, got str"),
+        ({"payload_kg": [1]}, r"payload_kg=\[1\] must be a real number"),
+        ({"n_cycles": 1.5}, "n_cycles=1.5 must be an int, got float"),
+        ({"n_cycles": True}, "n_cycles=True must be an int, got bool"),
+        ({"frame_skip": 2.0}, "frame_skip=2.0 must be an int"),
+        ({"reward_weights": "a"}, "reward_weights='a' must be a sequence of 2 real numbers"),
+        ({"reward_weights": (1.0, "b")}, "reward_weights entry='b' must be a real number"),
+        ({"sensor_noise": "1"}, "sensor_noise='1' must be a real number"),
+        ({"max_joint_speed": None}, "max_joint_speed=None must be a real number"),
+        ({"reset_noise_scale": [0.1]}, "reset_noise_scale"),
+        ({"path_params": [("a", 0.1)]}, "path_params=.* must be a mapping"),
+        ({"trajectory": 8}, "trajectory=8 must be a str"),
+        ({"normalize_action": 1}, "normalize_action=1 must be a bool, got int"),
+        ({"width": 100.0}, "width=100.0 must be an int"),
+    ],
+)
+def test_wrong_types_raise_type_errors_naming_the_argument(kwargs: dict, message: str) -> None:
+    with pytest.raises(TypeError, match=message):
+        gym.make(FIG8, **kwargs)
+
+
+def test_wrong_render_mode_type_raises_from_the_class() -> None:
+    """(gym.make itself fails on a non-str render mode before the env is made.)"""
+    with pytest.raises(TypeError, match="render_mode=1 must be a str or None, got int"):
+        A460Env(render_mode=1)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"max_joint_speed": 0.0}, r"max_joint_speed=0.0 must be a finite number > 0 \(rad/s\)"),
+        ({"reset_noise_scale": -0.1}, "reset_noise_scale=-0.1 must be a finite number >= 0"),
+        ({"reward_weights": (1.0, 2.0, 3.0)}, "must hold 2 numbers, got 3"),
+        ({"reward_weights": (1.0, float("nan"))}, "two finite numbers >= 0"),
+        ({"width": 8}, "width=8 must be an int >= 16"),
+    ],
+)
+def test_right_types_out_of_range_stay_value_errors(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        gym.make(FIG8, **kwargs)
+
+
+def test_a_closed_env_says_so() -> None:
+    env = gym.make(FIG8, render_mode="rgb_array", width=32, height=32)
+    obs, _ = env.reset(seed=0)
+    env.close()
+    env.close()  # a second close is allowed
+    for call in (lambda: env.step(pd_volts(obs)), lambda: env.reset(seed=0), env.render,
+                 lambda: env.unwrapped.set_payload(1.0)):  # fmt: skip
+        with pytest.raises(RuntimeError, match="the env is closed"):
+            call()
+
+
+def test_human_mode_without_a_display_raises_before_pybullet(monkeypatch) -> None:
+    """PyBullet would call exit() and end this process; the env raises first, and so
+    Gymnasium's checker, which makes every declared render mode, fails with a message."""
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(RuntimeError, match="needs a display, but neither DISPLAY nor WAYLAND"):
+        gym.make(FIG8, render_mode="human")
+    env = gym.make(FIG8, normalize_action=True)
+    with pytest.raises(RuntimeError, match="needs a display"):
+        check_env(env.unwrapped)
+    env.close()
+
+
+def test_display_check_by_platform_and_variables() -> None:
+    check_display({"DISPLAY": ":0"}, "linux")
+    check_display({"WAYLAND_DISPLAY": "wayland-0"}, "linux")
+    check_display({}, "darwin")  # other systems are not checked
+    with pytest.raises(RuntimeError, match="needs a display"):
+        check_display({"DISPLAY": ""}, "linux")
+
+
+def test_making_envs_prints_nothing_to_stdout(capfd) -> None:
+    capfd.readouterr()
+    env = gym.make(FIG8)
+    env.reset(seed=0)
+    env.close()
+    assert capfd.readouterr().out == ""
+
+
+def test_stdout_is_restored_even_when_the_block_raises(capfd) -> None:
+    with pytest.raises(ValueError, match="inside"), stdout_silenced():
+        os.write(1, b"hidden\n")
+        raise ValueError("inside")
+    os.write(1, b"visible\n")
+    assert capfd.readouterr().out == "visible\n"
