@@ -1,7 +1,13 @@
-"""The CRS A460 tracking environment: motor voltages in, encoder readings out."""
+"""The CRS A460 tracking environment: motor voltages in, encoder readings out.
+
+(Over 400 lines: about 110 are the class docstring, the env's user documentation of its
+spaces, reward, info and arguments, which the tests check against the code.)
+"""
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -10,11 +16,13 @@ from gymnasium import spaces
 from gymnasium.wrappers import TimeLimit
 from numpy.typing import NDArray
 
+from crs_gym.drivetrain import O_FRICTION, O_SPRING, O_VOLTS, S_PHI, S_TEMP, Drivetrain
 from crs_gym.envs import args
 from crs_gym.envs import memory as m
 from crs_gym.kinematics import ArmKinematics
 from crs_gym.motor import A460_MOTOR, MotorDrive, MotorParams
 from crs_gym.plant import A460Plant
+from crs_gym.presets import is_ideal, load_plant
 from crs_gym.sensors import A460_COUNTS_PER_REV, Encoders
 from crs_gym.trajectory import Figure8, VerticalCircle, build_reference
 
@@ -94,6 +102,13 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     | payload_kg | payload at the tool now |
     | termination | only when ``terminated``: ``"joint_limit: ..."`` or ``"overspeed: ..."`` |
 
+    With a ``plant`` other than ``"ideal"`` (:mod:`crs_gym.drivetrain`, :mod:`crs_gym.presets`)
+    info also has ``motor_angle`` (motor angle / gear ratio, rad), ``spring_torque`` (torque the
+    transmission passes to the link, N m), ``friction_torque`` (N m at the joint),
+    ``motor_volts`` (armature volts after the electronics) and ``winding_temp_rise`` (K). A
+    compliant plant's encoders are on the motor side, as on the real arm: the observed ``q`` is
+    then the motor angle / gear ratio, while ``info["q"]`` stays the true link angle.
+
     ## Arguments
     | kwarg | default | meaning |
     |-------|---------|---------|
@@ -109,6 +124,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     | reset_noise_scale | 0.0 | uniform noise on the initial joint angles (rad) |
     | max_joint_speed | 2 pi | overspeed limit (rad/s) that terminates the episode |
     | motor | None | :class:`~crs_gym.motor.MotorParams` of the plant; the A460's by default |
+    | plant | "ideal" | drivetrain effects: ``"ideal"``, ``"paper"``, a mapping or a .json path |
     | normalize_action | False | actions in [-1, 1] (fractions of the supply), for RL |
     | render_mode | None | ``"rgb_array"`` (headless) or ``"human"`` (PyBullet GUI) |
     | width, height | 480, 360 | rendered frame size (pixels) |
@@ -137,6 +153,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         reset_noise_scale: float = 0.0,
         max_joint_speed: float = 2 * np.pi,
         motor: MotorParams | None = None,
+        plant: str | os.PathLike[str] | Mapping[str, Any] = "ideal",
         normalize_action: bool = False,
         render_mode: str | None = None,
         width: int = 480,
@@ -144,7 +161,9 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ) -> None:
         self._init_kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
         self.plant = None  # until the arguments are checked: close() is then a no-op
-        path = args.check_arguments(PATHS, self.metadata["render_modes"], **self._init_kwargs)
+        kwargs = {k: v for k, v in self._init_kwargs.items() if k != "plant"}
+        path = args.check_arguments(PATHS, self.metadata["render_modes"], **kwargs)
+        self.plant_name, plant_values = load_plant(plant)
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / (DT * frame_skip))}
         self.render_mode = render_mode
         self.dt = DT * frame_skip
@@ -165,10 +184,29 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
         self._mem = mem = m.new_block()
         rows = m.views(mem)
+        self.drivetrain = (
+            None
+            if is_ideal(plant_values)
+            else Drivetrain(
+                plant_values,
+                self.motor,
+                DT,
+                rows["train_params"],
+                rows["train_state"],
+                rows["train_out"],
+            )
+        )
+        compliant = self.drivetrain is not None and self.drivetrain.compliant
+        # A compliant joint carries the rotor inertia on its motor side, not on the link.
+        link_motor = self.motor.replace(J_rotor=0.0) if compliant else self.motor
         self.plant = A460Plant(
-            self.motor, DT, gui=render_mode == "human", state=mem[m.STATE : m.STATE_END]
+            link_motor, DT, gui=render_mode == "human", state=mem[m.STATE : m.STATE_END]
         )
         self.drive = MotorDrive(self.motor, DT, current=rows["i_drive"])
+        self._actuate, self._drive = (
+            (m.actuate, m.drive) if self.drivetrain is None else (m.actuate_train, m.drive_train)
+        )
+        self._encoded = m.MOTOR_ANGLE if compliant else m.Q  # the encoder sits on the motor
         self.encoders = Encoders(A460_COUNTS_PER_REV, sensor_noise, DT, reading=rows["reading"])
         self._payload_default = float(payload_kg)
         self.plant.set_payload(self._payload_default)
@@ -224,6 +262,8 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             q0 += self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, 3)
         self.plant.reset(q0, np.zeros(3))
         self.drive.reset()
+        if self.drivetrain is not None:
+            self.drivetrain.reset(q0)
         self.encoders.reset(q0, self.np_random)
         mem, rows = self._mem, self._rows
         mem[m.X : m.I_DRIVE] = 0.0
@@ -247,9 +287,9 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if not (
             type(action) is np.ndarray and action.shape == (3,) and action.dtype in _NATIVE_FLOATS
         ):
-            action = self._check_action(action)  # converts, or raises for a wrong shape
+            action = args.action(action)  # converts, or raises for a wrong shape
         mem, flags, obs = self._mem, self._flags, self._obs
-        if not m.actuate(action, mem, flags):
+        if not self._actuate(action, mem, flags):
             raise ValueError(f"action {action.tolist()} must be finite voltages (V)")
         encoders, rng, tau, reference = (
             self.encoders,
@@ -259,7 +299,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         )
         n_lead, n_rows = reference.n_lead, reference.n_rows
         table, base = reference.window(self._k + 1)
-        stored = reference.stored
+        stored, drive, encoded = reference.stored, self._drive, self._encoded
         reward = 0.0
         k = self._k
         k_end = k + self.frame_skip
@@ -268,17 +308,19 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             k += 1
             if not stored:
                 table, base = reference.window(k)
-            r, violation = m.sense(mem, encoders.draw(rng), table, k, n_lead, n_rows, base, obs)
+            r, violation = m.sense(
+                mem, encoders.draw(rng), table, k, n_lead, n_rows, base, encoded, obs
+            )
             reward += r
             if violation or k == k_end:
                 break
-            m.drive(mem, flags)  # the held volts again
+            drive(mem, flags)  # the held volts again
         steps_done = k - self._k
         self._k = k
         info = self._get_info()
         terminated = violation != 0
         if terminated:
-            info["termination"] = self._describe_violation(violation)
+            info["termination"] = m.describe_violation(violation, mem)
         if self.render_mode == "human" and self._k % _HUMAN_RENDER_EVERY < self.frame_skip:
             self.render()
         return obs.copy(), reward / steps_done, terminated, False, info
@@ -298,30 +340,6 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.plant.set_payload(kg)
 
     # ------------------------------------------------------------------ parts
-    def _check_action(self, action: Any) -> NDArray[np.float64]:
-        try:
-            action = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as err:
-            raise ValueError(f"action {action!r} must be 3 motor voltages (V)") from err
-        if action.shape != (3,):
-            raise ValueError(
-                f"action must have shape (3,) (volts per joint), got shape {action.shape}"
-            )
-        return action  # finiteness is checked by the amplifier, in the same pass as clipping
-
-    def _describe_violation(self, violation: int) -> str:
-        q, qd = self.plant.q, self.plant.qd
-        j = abs(violation) - 1
-        if violation > 0:
-            lo, hi = np.rad2deg(self.joint_lower[j]), np.rad2deg(self.joint_upper[j])
-            return (
-                f"joint_limit: joint {j + 1} at {np.rad2deg(q[j]):.1f} deg, "
-                f"limits [{lo:.0f}, {hi:.0f}] deg"
-            )
-        return (
-            f"overspeed: joint {j + 1} at {qd[j]:.2f} rad/s, limit {self.max_joint_speed:.2f} rad/s"
-        )
-
     def _get_info(self) -> dict[str, Any]:
         sig, flags = self._info_rows.copy(), self._flags.copy()
         k = self._k
@@ -339,6 +357,18 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             "volts_clipped": flags[m.CLIPPED],
             "current_limited": flags[m.LIMITED],
             "payload_kg": self.plant.payload_kg,
+            **({} if self.drivetrain is None else self._drivetrain_info()),
+        }
+
+    def _drivetrain_info(self) -> dict[str, Any]:
+        rows = self._rows
+        state, out = rows["train_state"], rows["train_out"]
+        return {
+            "motor_angle": state[S_PHI].copy(),
+            "spring_torque": out[O_SPRING].copy(),
+            "friction_torque": out[O_FRICTION].copy(),
+            "motor_volts": out[O_VOLTS].copy(),
+            "winding_temp_rise": state[S_TEMP].copy(),
         }
 
     # ------------------------------------------------------------------ render / lifecycle
@@ -379,6 +409,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             "q": self.plant.q.copy(),
             "qd": self.plant.qd.copy(),
             "current": self.drive.current.copy(),
+            "drivetrain": None if self.drivetrain is None else self.drivetrain.state.copy(),
             "encoders": self.encoders.get_state(),
             "payload_kg": self.plant.payload_kg,
             "payload_default": self._payload_default,
@@ -392,6 +423,8 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.plant.set_payload(state["payload_kg"])
         self._payload_default = state["payload_default"]
         self.drive.reset(state["current"])
+        if self.drivetrain is not None:
+            self.drivetrain.state[:] = state["drivetrain"]
         self.encoders.set_state(state["encoders"])
         if state["rng"] is not None:
             self._np_random = np.random.Generator(np.random.PCG64())

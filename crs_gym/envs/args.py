@@ -7,6 +7,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from crs_gym.bullet import check_display
 from crs_gym.motor import MotorParams
@@ -156,3 +157,17 @@ def check_arguments(
         raise ValueError(
             f"path_params={path_params!r} do not fit the {trajectory!r} path: {err}"
         ) from err
+
+
+def action(value: Any) -> NDArray[np.float64]:
+    """An action of another type or dtype than the compiled step takes, as 3 float64 volts.
+
+    :raises ValueError: for something that is not 3 numbers.
+    """
+    try:
+        volts = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"action {value!r} must be 3 motor voltages (V)") from err
+    if volts.shape != (3,):
+        raise ValueError(f"action must have shape (3,) (volts per joint), got shape {volts.shape}")
+    return volts  # finiteness is checked by the amplifier, in the same pass as clipping

@@ -18,6 +18,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from crs_gym import drivetrain as dtr
 from crs_gym.kinematics import tool_position_into
 from crs_gym.motor import C_V_MAX, DRIVE_ROWS, amplify_into, drive_step_into
 from crs_gym.sensors import read_into
@@ -49,6 +50,9 @@ LAYOUT: tuple[tuple[str, int, str], ...] = (
     ("geometry", 1, "shoulder height, upper arm, forearm (m)"),
     ("obs_low", 5, "observation lower bounds, 3 a row"),
     ("obs_high", 5, "observation upper bounds, 3 a row"),
+    ("train_params", dtr.N_PARAM_ROWS, "drivetrain parameters, crs_gym.drivetrain.Drivetrain"),
+    ("train_state", len(dtr.STATE), "drivetrain state, crs_gym.drivetrain.STATE"),
+    ("train_out", len(dtr.OUT), "drivetrain outputs, crs_gym.drivetrain.OUT"),
 )
 
 
@@ -81,6 +85,11 @@ WEIGHTS, LOWER, UPPER = SPANS["weights"][0], SPANS["lower"][0], SPANS["upper"][0
 SPEED_LIMIT, GEOMETRY = SPANS["speed_limit"][0], SPANS["geometry"][0]
 OBS_LOW, OBS_LOW_END = SPANS["obs_low"]
 OBS_HIGH, OBS_HIGH_END = SPANS["obs_high"]
+TRAIN_PARAMS, TRAIN_PARAMS_END = SPANS["train_params"]
+TRAIN_STATE, TRAIN_STATE_END = SPANS["train_state"]
+TRAIN_OUT, TRAIN_OUT_END = SPANS["train_out"]
+#: The motor angle / N, which a motor-side encoder reads.
+MOTOR_ANGLE = TRAIN_STATE + dtr.S_PHI
 #: Rows of the boolean flag block: the volts were clipped, the current was limited.
 CLIPPED, LIMITED = 0, 1
 #: Error of 1 deg on one joint costs 1 per step in the reward.
@@ -125,6 +134,20 @@ def violation_of(q, qd, lower, upper, speed_limit):  # pragma: no cover - compil
     return 0
 
 
+def describe_violation(code: int, mem: NDArray[np.float64]) -> str:
+    """The text of ``info["termination"]`` for a :func:`violation_of` code."""
+    j = abs(code) - 1
+    if code > 0:
+        lo, hi = np.rad2deg(mem[LOWER, j]), np.rad2deg(mem[UPPER, j])
+        return (
+            f"joint_limit: joint {j + 1} at {np.rad2deg(mem[Q, j]):.1f} deg, "
+            f"limits [{lo:.0f}, {hi:.0f}] deg"
+        )
+    return (
+        f"overspeed: joint {j + 1} at {mem[QD, j]:.2f} rad/s, limit {mem[SPEED_LIMIT, j]:.2f} rad/s"
+    )
+
+
 @numba.njit(cache=True)
 def observe_into(reading, ref, low, high, obs):  # pragma: no cover - compiled
     """The flat float32 observation (layout :data:`crs_gym.layout.OBS_SLICES`): the encoders'
@@ -164,14 +187,42 @@ def actuate(action, mem, flags):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def sense(mem, normal, rows, k, n_lead, n_rows, base, obs):  # pragma: no cover - compiled
-    """Everything after physics step ``k``: the encoder reading (with noise ``normal``), the
+def drive_train(mem, flags):  # pragma: no cover - compiled
+    """:func:`drive` with the drivetrain effects (:mod:`crs_gym.drivetrain`)."""
+    dtr.drivetrain_step_into(
+        mem[VOLTS],
+        mem[Q],
+        mem[QD],
+        mem[I_DRIVE],
+        mem[DRIVE:DRIVE_END],
+        mem[TRAIN_PARAMS:TRAIN_PARAMS_END],
+        mem[TRAIN_STATE:TRAIN_STATE_END],
+        mem[TRAIN_OUT:TRAIN_OUT_END],
+        mem[TAU],
+        mem[CURRENT],
+        flags[LIMITED],
+    )
+
+
+@numba.njit(cache=True)
+def actuate_train(action, mem, flags):  # pragma: no cover - compiled
+    """:func:`actuate` with the drivetrain effects (:func:`drive_train`)."""
+    if not amplify_into(action, mem[SCALE], mem[DRIVE:DRIVE_END], mem[VOLTS], flags[CLIPPED]):
+        return False
+    drive_train(mem, flags)
+    return True
+
+
+@numba.njit(cache=True)
+def sense(mem, normal, rows, k, n_lead, n_rows, base, encoded, obs):  # pragma: no cover
+    """Everything after physics step ``k``: the encoder reading of row ``encoded`` (the link
+    angles :data:`Q`, or :data:`MOTOR_ANGLE` for a motor-side encoder; with noise ``normal``), the
     reward and the safety check against the reference row of step ``k`` (table row
     ``row_index(k) - base`` of ``rows``), the tool position and target, and the observation.
     Returns the step's reward and violation code (:func:`violation_of`)."""
     ref = rows[row_index(k, n_lead, n_rows) - base]
     reading = mem[READING:READING_END]
-    read_into(mem[Q], normal, mem[ENCODER], reading)
+    read_into(mem[encoded], normal, mem[ENCODER], reading)
     mem[X_D] = ref[9:12]
     tool_position_into(mem[Q], mem[GEOMETRY], mem[X])
     reward = reward_of(ref, reading[0], mem[VOLTS], mem[V_MAX], mem[WEIGHTS])

@@ -1,0 +1,123 @@
+"""Plant presets and the env with drivetrain effects: files, errors, motor-side encoders, info."""
+
+from __future__ import annotations
+
+import json
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from crs_gym.drivetrain import PARAMS
+from crs_gym.presets import PRESETS, load_plant, preset_path
+from tests.helpers import FIG8, pd_volts
+
+RES = 2 * np.pi / 400_000  # one encoder count at the joint (rad)
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_every_preset_value_has_its_origin_and_lies_in_its_typical_range(name: str) -> None:
+    doc = json.loads(preset_path(name).read_text())
+    assert set(doc["parameters"]) == set(PARAMS)
+    for key, entry in doc["parameters"].items():
+        assert entry["source"].strip(), key
+        if "typical" in entry:
+            lo, hi = entry["typical"]
+            assert np.all(
+                (lo <= np.asarray(entry["value"])) & (np.asarray(entry["value"]) <= hi)
+            ), key
+    assert doc["calibrated"] is (name == "ideal")  # the paper preset is marked uncalibrated
+
+
+@pytest.mark.parametrize(
+    "spec, error, message",
+    [
+        ({"stifness": 1e4}, ValueError, r"unknown plant parameter\(s\) \['stifness'\]; valid:"),
+        ({"base": "real"}, ValueError, "plant base='real' must be one of"),
+        ({"damping": "high"}, TypeError, "plant parameter damping='high' must be a number"),
+        ({"damping": [1.0, 2.0]}, ValueError, "must be one number or 3 numbers"),
+        ({"load_loss": 1.0}, ValueError, r"load_loss=\[1.0, 1.0, 1.0\] must be < 1"),
+        ({"delay_steps": 2}, ValueError, "delay_steps=.* must be 0 or 1"),
+        ({"stiffness": -1.0}, ValueError, "stiffness=.* must be >= 0"),
+        ({"lugre_sigma0": 30.0, "stiction": 0.0}, ValueError, "stiction=.* must be > 0 where"),
+        ("realistic", ValueError, "plant='realistic' is not a preset"),
+        (3, TypeError, "plant=3 must be a preset name, a path or a mapping, got int"),
+        ("missing.json", FileNotFoundError, "plant file 'missing.json' does not exist"),
+    ],
+)
+def test_bad_plants_raise_naming_what_is_wrong(spec, error, message: str) -> None:
+    with pytest.raises(error, match=message):
+        gym.make(FIG8, plant=spec)
+
+
+def test_a_plant_file_with_a_base_and_a_mapping_give_the_same_values(tmp_path) -> None:
+    path = tmp_path / "stiff.json"
+    path.write_text(json.dumps({"base": "paper", "parameters": {"stiffness": {"value": 2e4}}}))
+    name, from_file = load_plant(path)
+    _, from_mapping = load_plant({"base": "paper", "stiffness": 2e4})
+    _, paper = load_plant("paper")
+    assert name == "stiff"
+    for key in PARAMS:
+        np.testing.assert_array_equal(from_file[key], from_mapping[key])
+        if key != "stiffness":
+            np.testing.assert_array_equal(from_file[key], paper[key])
+    np.testing.assert_array_equal(from_file["stiffness"], [2e4] * 3)
+
+
+def test_the_default_plant_is_the_ideal_preset() -> None:
+    default, ideal = gym.make(FIG8), gym.make(FIG8, plant="ideal")
+    assert default.unwrapped.drivetrain is None and ideal.unwrapped.drivetrain is None
+    obs_a, _ = default.reset(seed=0)
+    obs_b, _ = ideal.reset(seed=0)
+    for _ in range(200):
+        obs_a, r_a, *_ = default.step(pd_volts(obs_a))
+        obs_b, r_b, *_ = ideal.step(pd_volts(obs_b))
+        np.testing.assert_array_equal(obs_a, obs_b)
+        assert r_a == r_b
+
+
+def test_paper_plant_reads_the_motor_side_and_reports_its_effects() -> None:
+    env = gym.make(FIG8, plant="paper", sensor_noise=0.0)
+    obs, info = env.reset(seed=0)
+    extra = {"motor_angle", "spring_torque", "friction_torque", "motor_volts", "winding_temp_rise"}
+    assert extra <= set(info)
+    deflections = []
+    for _ in range(1500):
+        obs, _, terminated, _, info = env.step(pd_volts(obs))
+        assert not terminated
+        # the observation is the motor angle / N, quantised; not the link angle
+        np.testing.assert_allclose(obs[0:3], RES * np.round(info["motor_angle"] / RES), atol=1e-6)
+        deflections.append(info["motor_angle"] - info["q"])
+    stiffness = load_plant("paper")[1]["stiffness"]
+    # the shoulder's flexspline winds up under gravity: tens of counts between motor and link
+    assert np.abs(np.mean(deflections[-200:], axis=0)[1]) > 20 * RES
+    # the spring torque is the flexspline's K times the deflection, within its ripple and damping
+    ripple = stiffness * load_plant("paper")[1]["ripple_amplitude"]
+    spring_part = stiffness * (info["motor_angle"] - info["q"])
+    assert np.all(np.abs(info["spring_torque"] - spring_part) < ripple + 1.0)
+    assert np.all(info["winding_temp_rise"] > 0)  # the windings warm up
+    # the delay and the electronics: the armature volts differ from the command
+    assert np.all(np.abs(info["motor_volts"] - info["volts"]) > 1e-3)
+
+
+def test_paper_plant_is_deterministic_pickles_and_passes_the_checker() -> None:
+    env = gym.make(FIG8, plant="paper", normalize_action=True)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped, skip_render_check=True)
+    assert [str(w.message) for w in caught] == []
+    base = gym.make(FIG8, plant="paper").unwrapped
+    obs, _ = base.reset(seed=2)
+    for _ in range(300):
+        obs, *_ = base.step(pd_volts(obs))
+    clone = pickle.loads(pickle.dumps(base))
+    obs_clone = obs.copy()
+    for _ in range(300):
+        obs, r, _, _, info = base.step(pd_volts(obs))
+        obs_clone, r_clone, _, _, info_clone = clone.step(pd_volts(obs_clone))
+        np.testing.assert_array_equal(obs, obs_clone)
+        assert r == r_clone
+    np.testing.assert_array_equal(info["friction_torque"], info_clone["friction_torque"])
