@@ -12,7 +12,8 @@ constraints make a step dearer) or in terminated episodes.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -64,8 +65,8 @@ class _EnvLoop:
     """``env.step`` through ``gym.make`` (default kwargs: one-cycle episodes in a
     ``TimeLimit``, reset when one ends) at the voltage that holds ``tau_hold`` at rest."""
 
-    def __init__(self, env_id: str, tau_hold: list[float]) -> None:
-        self.env = gym.make(env_id)
+    def __init__(self, env_id: str, tau_hold: list[float], kwargs: dict[str, Any]) -> None:
+        self.env = gym.make(env_id, **kwargs)
         self.env.reset(seed=0)
         m = self.env.unwrapped.motor
         self.action = (m.R * np.asarray(tau_hold) / (m.N * m.Kt)).astype(np.float32)
@@ -91,12 +92,16 @@ def _chunk_seconds(run: Callable[[int], None], chunk: int) -> float:
 
 
 def benchmark_env(
-    env_id: str = "crs_gym/A460Figure8-v0", chunk: int = 250, chunks: int = 200
+    env_id: str = "crs_gym/A460Figure8-v0",
+    chunk: int = 250,
+    chunks: int = 200,
+    env_kwargs: Mapping[str, Any] | None = None,
 ) -> dict[str, float]:
     """Step rates (steps/s) of the env and of the raw loop, and their ratio.
 
     :param chunk: steps per timed chunk.
     :param chunks: chunks per loop, alternating between the two loops.
+    :param env_kwargs: arguments of the env (default: none), e.g. ``{"plant": "paper"}``.
     """
     if chunk < 1 or chunks < 1:
         raise ValueError(f"chunk={chunk!r} and chunks={chunks!r} must be >= 1")
@@ -104,7 +109,7 @@ def benchmark_env(
     q0 = probe.unwrapped.reference.sample(0)[:3].copy()
     probe.close()
     raw = _RawLoop(q0)
-    env = _EnvLoop(env_id, raw.tau)
+    env = _EnvLoop(env_id, raw.tau, dict(env_kwargs or {}))
     try:
         times = np.array(
             [

@@ -10,11 +10,13 @@ motor speed, ``J_a = J_rotor N^2`` the reflected rotor inertia and ``V`` the com
     friction     F = sigma0 z + sigma1 dz/dt + b w,  dz/dt = w - sigma0 |w| z / g(w),
                  g(w) = Fc + (Fs - Fc) exp(-(w / v_s)^2)              (LuGre, at the motor)
                  tau_f = N F + load_loss |tau_t| tanh(w / omega_c)  (transmission loss)
+                 tau_o = joint_coulomb tanh(N q' / omega_c)   (link side)
     compliance   J_a phi'' = N Kt i - tau_f - tau_s,
                  tau_s = K (phi - q + A sin(2 N phi + psi)) + D (phi' - q')   (two masses,
-                 wave-generator ripple twice per motor turn), the link driven by tau_s
+                 wave-generator ripple twice per motor turn), the link driven by tau_s - tau_o
 
-With ``stiffness`` 0 the joint is rigid (``phi = q``, the link driven by ``N Kt i - tau_f``);
+With ``stiffness`` 0 the joint is rigid (``phi = q``, the link driven by ``N Kt i - tau_f -
+tau_o``, ``tau_t = N Kt i``);
 with ``lugre_sigma0`` 0 the friction is the ideal drive's ``b w + Fc tanh(w / omega_c)``; every
 other effect is off at 0 as well, so all zeros is :mod:`crs_gym.motor`'s drive exactly.
 Integration over one step ``dt`` with the speeds frozen: the amplifier lag, the current, the
@@ -46,6 +48,7 @@ PARAMS: dict[str, str] = {
     "stiction": "break-away (static) friction Fs at the motor (N m)",
     "stribeck_speed": "Stribeck speed v_s at the motor (rad/s)",
     "load_loss": "transmission loss per transmitted torque, 1 - efficiency (-)",
+    "joint_coulomb": "Coulomb friction on the link side (N m): output bearings and seals",
     "brush_drop": "brush-voltage drop / amplifier dead zone (V)",
     "gain_error": "relative amplifier gain error (-)",
     "amp_bandwidth": "amplifier bandwidth (Hz); 0: none (instantaneous)",
@@ -65,8 +68,8 @@ STATE: dict[str, str] = {
 }
 #: The per-step outputs, rows of :attr:`Drivetrain.out`, ``name: meaning``.
 OUT: dict[str, str] = {
-    "spring_torque": "torque through the flexspline to the link (N m)",
-    "friction_torque": "friction at the joint, LuGre plus transmission loss (N m)",
+    "spring_torque": "torque on the link: the flexspline's less the link-side friction (N m)",
+    "friction_torque": "friction at the joint: LuGre, transmission loss, link side (N m)",
     "motor_volts": "armature voltage after the electronics (V)",
 }
 
@@ -80,6 +83,7 @@ def _rows(table: dict[str, str], *names: str) -> tuple[int, ...]:
 P_K, P_D, P_RA, P_RP = _rows(PARAMS, "stiffness", "damping", "ripple_amplitude", "ripple_phase")
 P_S0, P_S1, P_FS, P_VS = _rows(PARAMS, "lugre_sigma0", "lugre_sigma1", "stiction", "stribeck_speed")
 P_LOSS, P_BRUSH, P_GAIN = _rows(PARAMS, "load_loss", "brush_drop", "gain_error")
+P_JC = _rows(PARAMS, "joint_coulomb")[0]
 P_BW, P_DELAY = _rows(PARAMS, "amp_bandwidth", "delay_steps")
 P_ALPHA, P_RTH, P_CTH = _rows(PARAMS, "temp_coeff", "thermal_resistance", "thermal_capacity")
 S_PHI, S_PHID, S_Z, S_AMP, S_HELD, S_TEMP = _rows(STATE, "phi", "phi_d", "z", "amp", "held", "temp")
@@ -226,13 +230,14 @@ def drivetrain_step_into(  # pragma: no cover - compiled
         else:
             spring = motor_torque
         friction += p[P_LOSS] * abs(spring) * np.tanh(w / coeffs[C_WC, j])
-        out[O_FRICTION, j] = friction
+        link_friction = p[P_JC] * np.tanh(N * qd[j] / coeffs[C_WC, j])
+        out[O_FRICTION, j] = friction + link_friction
         if compliant:
             state[S_PHID, j] += dt * (motor_torque - friction - spring) / p[P_JA]
             state[S_PHI, j] += dt * state[S_PHID, j]
-            tau[j] = spring
+            tau[j] = spring - link_friction
         else:
-            tau[j] = motor_torque - friction
+            tau[j] = motor_torque - friction - link_friction
             state[S_PHI, j] = q[j]  # the motor sits on the link
             state[S_PHID, j] = qd[j]
         out[O_SPRING, j] = tau[j]

@@ -127,6 +127,8 @@ COEFF_NAMES = (
 )  # fmt: skip
 #: Rows of :attr:`MotorDrive.coeffs`.
 DRIVE_ROWS = len(COEFF_NAMES)
+# The row constants below are compiled into cached kernels of other files too
+# (crs_gym.drivetrain, crs_gym.envs.memory): after reordering COEFF_NAMES, clear those caches.
 # Row constants of the compiled kernels below, from COEFF_NAMES.
 C_EMF, C_R, C_I_MAX = COEFF_NAMES.index("emf"), COEFF_NAMES.index("R"), COEFF_NAMES.index("i_max")
 C_MEAN, C_DECAY = COEFF_NAMES.index("mean"), COEFF_NAMES.index("decay")

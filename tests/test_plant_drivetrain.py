@@ -23,8 +23,9 @@ J_LINK, MGL = 0.3, 4.0
 ALL_ON = {
     "stiffness": 1.0e4, "damping": 3.0, "ripple_amplitude": 1.5e-4, "ripple_phase": 0.5,
     "lugre_sigma0": 30.0, "lugre_sigma1": 0.02, "stiction": 0.045, "stribeck_speed": 10.0,
-    "load_loss": 0.2, "brush_drop": 1.0, "gain_error": 0.05, "amp_bandwidth": 300.0,
-    "delay_steps": 0, "temp_coeff": 0.00393, "thermal_resistance": 8.0, "thermal_capacity": 0.5,
+    "load_loss": 0.2, "joint_coulomb": 1.5, "brush_drop": 1.0, "gain_error": 0.05,
+    "amp_bandwidth": 300.0, "delay_steps": 0, "temp_coeff": 0.00393, "thermal_resistance": 8.0,
+    "thermal_capacity": 0.5,
 }  # fmt: skip
 
 
@@ -93,7 +94,7 @@ def _rhs(values, motor: MotorParams, command: float):
             bw * (c - ua),
             (R * i * i - temp / p["thermal_resistance"]) / p["thermal_capacity"],
             qd,
-            (spring - MGL * np.sin(q)) / J_LINK,
+            (spring - p["joint_coulomb"] * np.tanh(N * qd / wc) - MGL * np.sin(q)) / J_LINK,
         ]
 
     return f

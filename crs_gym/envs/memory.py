@@ -42,7 +42,7 @@ LAYOUT: tuple[tuple[str, int, str], ...] = (
     ("reading", 2, "encoder reading: measured angles and velocities, the encoders' state"),
     ("scale", 1, "volts per action unit"),
     ("encoder", 1, "encoder parameters, crs_gym.sensors.Encoders.params"),
-    ("drive", DRIVE_ROWS, "drive coefficients, crs_gym.motor.MotorDrive.coeffs"),
+    ("drive", 11, "drive coefficients, crs_gym.motor.MotorDrive.coeffs"),
     ("weights", 1, "reward weights (w_track, w_effort, unused)"),
     ("lower", 1, "lower joint limits (rad)"),
     ("upper", 1, "upper joint limits (rad)"),
@@ -50,10 +50,19 @@ LAYOUT: tuple[tuple[str, int, str], ...] = (
     ("geometry", 1, "shoulder height, upper arm, forearm (m)"),
     ("obs_low", 5, "observation lower bounds, 3 a row"),
     ("obs_high", 5, "observation upper bounds, 3 a row"),
-    ("train_params", dtr.N_PARAM_ROWS, "drivetrain parameters, crs_gym.drivetrain.Drivetrain"),
-    ("train_state", len(dtr.STATE), "drivetrain state, crs_gym.drivetrain.STATE"),
-    ("train_out", len(dtr.OUT), "drivetrain outputs, crs_gym.drivetrain.OUT"),
+    ("train_params", 20, "drivetrain parameters, crs_gym.drivetrain.Drivetrain"),
+    ("train_state", 6, "drivetrain state, crs_gym.drivetrain.STATE"),
+    ("train_out", 3, "drivetrain outputs, crs_gym.drivetrain.OUT"),
 )
+# The row counts above are literals, not the other modules' sizes: numba bakes the row
+# constants into this file's cached kernels and recompiles them only when this file changes.
+# A change elsewhere must therefore be made here too, which this check enforces.
+_NEEDED = {"drive": DRIVE_ROWS, "train_params": dtr.N_PARAM_ROWS,
+           "train_state": len(dtr.STATE), "train_out": len(dtr.OUT)}  # fmt: skip
+for _name, _rows_needed in _NEEDED.items():
+    _given = next(rows for name, rows, _ in LAYOUT if name == _name)
+    if _given != _rows_needed:
+        raise RuntimeError(f"memory LAYOUT row {_name!r} has {_given} rows, needs {_rows_needed}")
 
 
 def _spans(layout: tuple[tuple[str, int, str], ...]) -> dict[str, tuple[int, int]]:
