@@ -79,6 +79,13 @@ from agents.lwpr.rf import (
 ERR_X = -1
 ERR_Y = -2
 N_OFF = len(FIELDS) + 1
+#: Largest magnitude of an input or target, raw and normalised, that an update accepts: a cheap
+#: check on the inputs instead of a check of the whole state after the update. The statistics
+#: hold powers of the inputs (squared errors, the metric's gradient steps); thousands of
+#: outliers at this limit, with meta learning and a full metric, left every number of the
+#: state below 1e81 (measured), far from float overflow (~1.8e308), while 1e160 or 1e300
+#: overflow at once.
+INPUT_LIMIT = 1e20
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -101,6 +108,16 @@ def all_finite(v):
     """True if no entry of the vector is NaN or infinite (a loop: numba has no all(genexpr))."""
     for i in range(v.shape[0]):  # noqa: SIM110
         if not math.isfinite(v[i]):
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def in_range(v, norm):
+    """True if every ``|v_i|`` and ``|v_i / norm_i|`` is at most :data:`INPUT_LIMIT` (False
+    for NaN)."""
+    for i in range(v.shape[0]):
+        if not (abs(v[i]) <= INPUT_LIMIT and abs(v[i] / norm[i]) <= INPUT_LIMIT):
             return False
     return True
 
@@ -214,15 +231,16 @@ def update(F, ints, reals, x, y, ws, yp_out):
     """One training point (x, y) for all outputs: RF updates, creation and pruning.
 
     Checks x and y before changing anything and returns ``ERR_X``/``ERR_Y`` if one is not
-    finite. Otherwise returns the largest number of RFs of any output afterwards. The caller
-    guarantees room for one more RF per output.
+    finite or beyond :data:`INPUT_LIMIT` (raw or normalised). Otherwise returns the largest
+    number of RFs of any output afterwards. The caller guarantees room for one more RF per
+    output.
     """
     n = x.shape[0]
-    if not all_finite(x):
-        return ERR_X
-    if not all_finite(y):
-        return ERR_Y
     off, counts, prm, norm_in, norm_out, stats = unbundle(ints, reals, n, y.shape[0])
+    if not in_range(x, norm_in):
+        return ERR_X
+    if not in_range(y, norm_out):
+        return ERR_Y
     metric = ws[N_WS : N_WS + 3]
     # model statistics of the raw inputs
     nd = stats[0]
@@ -284,6 +302,19 @@ def update(F, ints, reals, x, y, ws, yp_out):
             counts[1, d] += 1
         most = max(most, counts[0, d])
     return most
+
+
+@njit(cache=True, error_model="numpy")
+def update_many(F, ints, reals, X, Y, ws, YP, start):
+    """:func:`update` of rows ``start, start + 1, ...`` of ``X``, ``Y`` in order, predictions
+    into ``YP``. Stops after the first row that leaves an output without a spare RF slot (or
+    is refused, which the caller has ruled out) and returns the index of the next row."""
+    cap = F.shape[1]
+    for t in range(start, X.shape[0]):
+        r = update(F, ints, reals, X[t], Y[t], ws, YP[t])
+        if r < 0 or r >= cap:
+            return t + 1
+    return X.shape[0]
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy as _copy
+import json
 import os
 from typing import Any, Literal, overload
 
@@ -11,6 +12,7 @@ import numpy as np
 from agents.lwpr import io, kernels, layout, rf
 from agents.lwpr.params import LWPRParams, metric_arrays, norm_vector
 from agents.lwpr.prior import PriorFn, PriorJacobianFn, linearise
+from agents.lwpr.validate import check_state
 
 _INITIAL_CAPACITY = 16
 _FLOAT64 = np.dtype(np.float64)
@@ -129,23 +131,56 @@ class LWPR:
         """Learn one point; returns the prediction at ``x`` of the RFs updated by it (as the
         reference library does: each RF's post-update local prediction, weighted (11)).
 
-        Raises ``ValueError`` (leaving the model unchanged) if x or y has the wrong shape or a
-        non-finite entry.
+        Raises ``ValueError`` (leaving the model unchanged) if x or y has the wrong shape or an
+        entry that is not finite or beyond :data:`agents.lwpr.kernels.INPUT_LIMIT` (``1e50``),
+        raw or normalised: larger values would overflow the model's statistics.
         """
         x = self._vector(x, self.n_in, "x")
         y = self._vector(y, self.n_out, "y")
         if self._has_prior:
-            if not np.all(np.isfinite(y)):
-                raise ValueError(f"y has a non-finite entry: {y!r}")
+            self._check_range(y, self._norm_out, "y")
             self._apply_prior(x)
         yp = np.empty(self.n_out)
         r = kernels.update(self._F, self._ints, self._reals, x, y, self._ws, yp)
         if r < 0:
-            which, v = ("x", x) if r == kernels.ERR_X else ("y", y)
-            raise ValueError(f"{which} has a non-finite entry: {v!r}")
+            if r == kernels.ERR_X:
+                self._check_range(x, self._norm_in, "x")
+            self._check_range(y, self._norm_out, "y")
         if r >= self._F.shape[1]:
             self._grow()
         return yp
+
+    def update_many(self, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+        """:meth:`update` of every row of ``X`` ``(N, n_in)``, ``Y`` ``(N, n_out)`` in order,
+        in one compiled call: the fast path for offline training. Returns the ``(N, n_out)``
+        predictions :meth:`update` would have returned; the model ends in the state that
+        ``N`` calls of :meth:`update` give.
+
+        All rows are checked first: a wrong shape or a refused value (see :meth:`update`)
+        raises ``ValueError`` naming the row, and the model is left unchanged. With a prior
+        the rows are learned by :meth:`update` one by one (the prior is Python code).
+        """
+        X = self._matrix(X, self.n_in, "X")
+        Y = self._matrix(Y, self.n_out, "Y")
+        if X.shape[0] != Y.shape[0]:
+            raise ValueError(f"X has {X.shape[0]} rows but Y has {Y.shape[0]}")
+        for name, A, norm in (("X", X, self._norm_in), ("Y", Y, self._norm_out)):
+            limit = kernels.INPUT_LIMIT
+            bad = ~np.all((np.abs(A) <= limit) & (np.abs(A / norm) <= limit), axis=1)
+            if bad.any():
+                t = int(np.flatnonzero(bad)[0])
+                self._check_range(A[t], norm, f"{name}[{t}]")
+        YP = np.empty((X.shape[0], self.n_out))
+        if self._has_prior:
+            for t in range(X.shape[0]):
+                YP[t] = self.update(X[t], Y[t])
+            return YP
+        t = 0
+        while t < X.shape[0]:
+            t = kernels.update_many(self._F, self._ints, self._reals, X, Y, self._ws, YP, t)
+            if int(self._counts[0].max()) >= self._F.shape[1]:
+                self._grow()
+        return YP
 
     # ------------------------------------------------------------------ prediction
     @overload
@@ -210,8 +245,9 @@ class LWPR:
 
     # ------------------------------------------------------------------ persistence
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the model to ``path`` (format in :mod:`agents.lwpr.io`; prior functions are
-        not saved: pass them again to :meth:`load`)."""
+        """Write the model to ``path`` atomically (temporary name in the same folder, then
+        renamed; format in :mod:`agents.lwpr.io`). Prior functions are not saved: pass them
+        again to :meth:`load`."""
         arrays = {f"rf_{d}": self._F[d, : self._counts[0, d]] for d in range(self.n_out)}
         arrays.update(
             shape=np.array([self.n_in, self.n_out]), counts=self._counts, stats=self._stats
@@ -226,23 +262,38 @@ class LWPR:
         prior: PriorFn | None = None,
         prior_jacobian: PriorJacobianFn | None = None,
     ) -> LWPR:
-        """Read a model written by :meth:`save`; ``ValueError`` for an unknown format."""
+        """Read a model written by :meth:`save`.
+
+        Nothing in the file is trusted (:func:`agents.lwpr.io.read`,
+        :func:`agents.lwpr.validate.check_state`): a file that is not a valid model of this
+        format version raises one ``ValueError`` naming the file and what is wrong.
+        """
         arrays, params_json = io.read(path)
+        name = os.fspath(path)
         n_in, n_out = (int(v) for v in arrays["shape"])
-        model = cls(
-            n_in,
-            n_out,
-            prior=prior,
-            prior_jacobian=prior_jacobian,
-            **LWPRParams.from_json(params_json).__dict__,
-        )
-        counts = np.asarray(arrays["counts"], dtype=np.int64)
-        rows = [np.asarray(arrays[f"rf_{d}"], dtype=np.float64) for d in range(n_out)]
-        stride = int(model._off[-1])
-        if counts.shape != (2, n_out) or any(
-            r.shape != (counts[0, d], stride) for d, r in enumerate(rows)
-        ):
-            raise ValueError(f"{os.fspath(path)!r} has inconsistent receptive-field arrays")
+        try:
+            kwargs = json.loads(params_json)
+            if not isinstance(kwargs, dict):
+                raise TypeError("is not a JSON object")
+            model = cls(
+                n_in,
+                n_out,
+                prior=prior,
+                prior_jacobian=prior_jacobian,
+                **LWPRParams.from_kwargs(**kwargs).__dict__,
+            )
+        except (
+            ValueError,
+            TypeError,
+            AttributeError,
+            KeyError,
+            OverflowError,
+            RecursionError,
+        ) as e:
+            raise ValueError(f"{name!r}: 'params' is not valid ({e})") from None
+        counts = arrays["counts"]
+        rows = [arrays[f"rf_{d}"] for d in range(n_out)]
+        check_state(name, n_in, bool(model.params.diag_only), arrays["stats"], rows)
         model._ensure_capacity(int(counts[0].max()) + 1)
         for d, r in enumerate(rows):
             model._F[d, : r.shape[0]] = r
@@ -277,6 +328,25 @@ class LWPR:
             raise ValueError(f"{name} has shape {a.shape}, expected ({size},)")
         return a
 
+    @staticmethod
+    def _check_range(v: np.ndarray, norm: np.ndarray, name: str) -> None:
+        """``ValueError`` naming the first entry of ``v`` that an update refuses."""
+        limit = kernels.INPUT_LIMIT
+        bad = ~((np.abs(v) <= limit) & (np.abs(v / norm) <= limit))
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"{name}[{i}]={float(v[i])!r} is not finite or beyond +-{limit:g} (raw or "
+                "normalised); larger values would overflow the model's statistics"
+            )
+
+    @staticmethod
+    def _matrix(v: Any, width: int, name: str) -> np.ndarray:
+        a = np.ascontiguousarray(v, dtype=np.float64)
+        if a.ndim != 2 or a.shape[1] != width:
+            raise ValueError(f"{name} has shape {a.shape}, expected (N, {width})")
+        return a
+
     def _bind_views(self) -> None:
         """Named views of the bundled kernel state."""
         n_off, n_prm, n, m = kernels.N_OFF, rf.N_PRM, self.n_in, self.n_out
@@ -297,8 +367,7 @@ class LWPR:
 
     def _apply_prior(self, x: np.ndarray) -> None:
         """Algorithm 1: a prior RF at x for every output without an RF activated > w_gen."""
-        if not np.all(np.isfinite(x)):
-            raise ValueError(f"x has a non-finite entry: {x!r}")
+        self._check_range(x, self._norm_in, "x")
         w_max = np.empty(self.n_out)
         kernels.max_weights(self._F, self._ints, self._reals, x, self._ws, w_max)
         need = w_max <= self.params.w_gen
@@ -307,6 +376,8 @@ class LWPR:
         if not need.any():
             return
         y0, jac = linearise(x, self.n_out, self.prior, self.prior_jacobian, self.params.prior_tol)
+        self._check_range(y0, self._norm_out, "prior value")
+        self._check_range(jac.ravel(), np.ones(jac.size), "prior slope")
         xn = x / self._norm_in
         self._ensure_capacity(int(self._counts[0].max()) + 2)
         for d in np.flatnonzero(need):

@@ -116,7 +116,7 @@ class LWPRParams:
         _require("add_threshold", self.add_threshold, lambda v: v > 0, "> 0")
         if self.prune not in ("smaller", "larger"):
             raise ValueError(f"prune={self.prune!r} must be 'smaller' or 'larger'")
-        if self.kernel.lower() not in KERNELS:
+        if not isinstance(self.kernel, str) or self.kernel.lower() not in KERNELS:
             raise ValueError(f"kernel={self.kernel!r} is not one of {sorted(KERNELS)}")
         if self.max_rfs is not None and (int(self.max_rfs) != self.max_rfs or self.max_rfs < 1):
             raise ValueError(f"max_rfs={self.max_rfs!r} must be None or a positive integer")

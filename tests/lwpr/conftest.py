@@ -12,6 +12,17 @@ from agents.lwpr import LWPR
 
 StateFn = Callable[[LWPR], dict[str, np.ndarray]]
 
+#: The reference data and the files of earlier versions, kept in the repository.
+DATA_DIR = Path(__file__).resolve().parents[1] / "data" / "lwpr"
+
+
+@pytest.fixture(scope="session")
+def data_dir() -> Path:
+    """The repository's LWPR test data; the test fails (not skips) if it is missing."""
+    if not (DATA_DIR / "cross2d_s0.npz").is_file():
+        pytest.fail(f"LWPR test data missing from {DATA_DIR}")
+    return DATA_DIR
+
 
 @pytest.fixture
 def state_of(tmp_path: Path) -> StateFn:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from agents.lwpr import LWPR
-from agents.lwpr.benchmark import smooth_map_9_3
+from agents.lwpr.bench.maps import smooth_map_9_3
 
 X0 = np.array([0.3, -0.4, 0.8, 0.2, -0.1, 0.5, 1.0, -0.6, 0.3])
 NORM_IN = np.array([1.0, 1.0, 1.0, 2.0, 2.0, 2.0, 5.0, 5.0, 5.0])
