@@ -52,8 +52,14 @@ from agents.lwpr.rf import (
     SXY,
     TRUST,
     VAR_X,
+    WS_DDJ2DMDM,
+    WS_DDWDMDM,
+    WS_DJ2DM,
     WS_DWDM,
+    WS_DX,
     WS_ECV,
+    WS_PS,
+    WS_PSE,
     WS_S,
     WS_XMZ,
     WS_XN,
@@ -147,7 +153,15 @@ def _update_output(Fd, nk, off, n, xn, yn, prm, ws, diag, kernel, upd_d, meta):
     ind_sec = -1
     yp = 0.0
     sum_w = 0.0
+    # workspace rows, made once: a view per RF would cost reference counting per RF
     xmz = ws[WS_XMZ]
+    xres, yres, ecv, ytarget, xu, s = (
+        ws[WS_XRES], ws[WS_YRES], ws[WS_ECV], ws[WS_YTARGET], ws[WS_XU], ws[WS_S]
+    )  # fmt: skip
+    scratch = (
+        ws[WS_DX], ws[WS_PS], ws[WS_PSE], ws[WS_DWDM], ws[WS_DJ2DM], ws[WS_DDWDMDM],
+        ws[WS_DDJ2DMDM],
+    )  # fmt: skip
     for k in range(nk):
         w, dwdq, ddwdqdq = activation(Fd, k, off, n, xn, diag, kernel, q_max)
         if w > w_sec:
@@ -165,26 +179,14 @@ def _update_output(Fd, nk, off, n, xn, yn, prm, ws, diag, kernel, upd_d, meta):
         Fd[k, off[W]] = w
         ymz = update_means(Fd, k, off, n, xn, yn, w, xmz)
         yp_k, e_cv, e = update_regression(
-            Fd,
-            k,
-            off,
-            n,
-            xmz,
-            ymz,
-            w,
-            ws[WS_XRES],
-            ws[WS_YRES],
-            ws[WS_ECV],
-            ws[WS_YTARGET],
-            ws[WS_XU],
-            ws[WS_S],
+            Fd, k, off, n, xmz, ymz, w, xres, yres, ecv, ytarget, xu, s
         )
         if Fd[k, off[TRUST]] != 0.0:
             yp += w * yp_k
             sum_w += w
         if upd_d:
             update_distance_metric(
-                Fd, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws, diag, meta
+                Fd, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, scratch, diag, meta
             )
         check_add_projection(Fd, k, off, n, prm)
         ond = off[N_DATA]

@@ -299,11 +299,13 @@ def _step_entry(F, k, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def update_distance_metric(F, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws, diag, meta):
+def update_distance_metric(F, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, scratch, diag, meta):
     """Stochastic gradient step (12) on M (D = M^T M) for the penalised leave-one-out cost (13).
 
     ``diag`` and ``meta`` are the model's ``diag_only`` and ``meta`` flags (arguments, so that
-    a caller passing constants gets a copy without their branches).
+    a caller passing constants gets a copy without their branches). ``scratch`` is the tuple
+    of workspace rows ``dx, ps, pse, dwdm, dj2dm, ddwdmdm, ddj2dmdm``, made once per update
+    (no array views, hence no reference counting, per RF).
 
     The leave-one-out cost uses the PLS sufficient statistics (Vijayakumar et al. 2005,
     appendix); the penalty is ``penalty / n * sum(D_ij^2)``. The step is scaled by the
@@ -316,8 +318,7 @@ def update_distance_metric(F, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, ws,
     lam0 = F[k, olam]
     if F[k, ond] * (1.0 - lam0) <= 0.1:
         return 0.0
-    dx, ps, pse = ws[WS_DX], ws[WS_PS], ws[WS_PSE]
-    dwdm, dj2dm, ddwdmdm, ddj2dmdm = ws[WS_DWDM], ws[WS_DJ2DM], ws[WS_DDWDMDM], ws[WS_DDJ2DMDM]
+    dx, ps, pse, dwdm, dj2dm, ddwdmdm, ddj2dmdm = scratch
     e2 = e * e
     e_cv2 = e_cv * e_cv
     h = 0.0

@@ -29,7 +29,11 @@ def _handler(args: argparse.Namespace) -> int:
         raise ValueError("--n-train, --n-query, --chunk and --passes must be >= 1")
     ref = load_reference_library(args.reference) if args.reference is not None else None
     t0 = time.perf_counter()
-    LWPR(2, 1).update(np.zeros(2), np.zeros(1))  # loads (or compiles) the numba kernels
+    warm = LWPR(2, 1)  # loads (or compiles) the numba kernels of every timed entry point
+    warm.update(np.zeros(2), np.zeros(1))
+    warm.update_many(np.zeros((2, 2)), np.zeros((2, 1)))
+    warm.predict(np.zeros(2))
+    warm.predict_many(np.zeros((2, 2)))
     warmup = time.perf_counter() - t0
     print(f"kernel load/compile before the first update: {warmup:.2f} s", flush=True)
     if ref is None:

@@ -59,8 +59,8 @@ CASES: dict[str, Case] = {
         Case("cross2d", "cross2d"),
         Case("cross20d C rule", "cross20d", {"prune": "larger"}),
         Case("cross20d paper rule", "cross20d", {"prune": "smaller"}),
-        Case("9-3 init_D 2", "9-3", {"init_D": 2.0}),
-        Case("9-3 init_D 8", "9-3", {"init_D": 8.0}),
+        Case("9-3 init_D 4", "9-3", {"init_D": 4.0}),
+        Case("9-3 init_D 12", "9-3", {"init_D": 12.0}),
     )
 }
 _SETTINGS_9_3 = {"init_alpha": 250.0, "w_gen": 0.2, "diag_only": True, "meta": False}
