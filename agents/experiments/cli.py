@@ -15,6 +15,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "babble": ("babble", "collect motor-babbling data for lwpr-ff init='mb'"),
     "benchmark": ("benchmark", "speed of the env, the LWPR library and the agents"),
     "train-residual": ("train_residual", "train a residual RL policy over PD or FF (rl extra)"),
+    "lwpr-cross": ("lwpr_cross", "LWPR cross benchmarks (2-D, 20-D, 25-D) against the C library"),
 }
 
 
