@@ -175,6 +175,13 @@ def _check_schedule(schedule: dict[int, float] | None, n_cycles: int) -> dict[in
     return out
 
 
+def _frame_skip(env_kwargs: dict[str, Any]) -> int:
+    k = env_kwargs.get("frame_skip", 1)
+    if not (isinstance(k, int | np.integer) and not isinstance(k, bool) and k >= 1):
+        raise ValueError(f"frame_skip={k!r} must be an int >= 1")
+    return int(k)
+
+
 def run_agent(
     agent: Agent,
     env_id: str = DEFAULT_ENV_ID,
@@ -187,27 +194,39 @@ def run_agent(
 ) -> RunResult:
     """Drive ``agent`` through one episode of ``n_cycles`` trajectory cycles and score each.
 
+    Every 1 ms step of a cycle is scored, also with ``frame_skip`` = k > 1 in ``env_kwargs``:
+    the env is then stepped at 1 ms with the agent's action held for k steps, which is what the
+    env's own frame skip does (same physics and noise draws, bit for bit), while the env's
+    ``info`` would show only the last step of each frame. The agent sees the observation at
+    the start of each frame and the frame's mean reward, as with the env's frame skip.
+
     :param agent: any :class:`~agents.base.Agent`, made for this env's control period.
     :param env_id: registered env id (:data:`crs_gym.ENV_IDS`).
     :param n_cycles: trajectory cycles after the lead-in; learning carries across them.
     :param seed: the env's reset seed (encoder noise).
     :param env_kwargs: further ``gym.make`` keyword arguments (not ``n_cycles``).
     :param progress: show a tqdm progress bar over the steps.
-    :param record: keep per-step traces in :attr:`RunResult.trace`.
+    :param record: keep per-step (1 ms) traces in :attr:`RunResult.trace`.
     :param payload_schedule: ``{cycle: kg}``: set the tool payload when that cycle starts
         (``-1``: from the start of the lead-in).
-    :raises ValueError: for a bad ``n_cycles`` or schedule, or an agent made for another period.
+    :raises ValueError: for a bad ``n_cycles``, ``frame_skip`` or schedule, or an agent made
+        for another period.
     """
     if not (isinstance(n_cycles, int | np.integer) and n_cycles >= 1):
         raise ValueError(f"n_cycles={n_cycles!r} must be an int >= 1")
     schedule = _check_schedule(payload_schedule, int(n_cycles))
-    env = make_env(env_id, int(n_cycles), env_kwargs)
+    kwargs = dict(env_kwargs or {})
+    frame_skip = _frame_skip(kwargs)
+    env = make_env(env_id, int(n_cycles), {**kwargs, "frame_skip": 1})
     base = env.unwrapped
-    if not np.isclose(agent.spec.dt, base.dt):
-        raise ValueError(f"the agent was made for dt={agent.spec.dt}, the env steps {base.dt} s")
+    if not np.isclose(agent.spec.dt, frame_skip * base.dt):
+        env.close()
+        raise ValueError(
+            f"the agent was made for dt={agent.spec.dt}, the env steps {frame_skip * base.dt} s"
+        )
     config = {
         "env_id": env_id,
-        "env_kwargs": dict(env_kwargs or {}),
+        "env_kwargs": kwargs,
         "agent": {"name": agent.name, "config": agent.config},
         "seed": seed,
         "n_cycles": int(n_cycles),
@@ -227,11 +246,17 @@ def run_agent(
         if cycle in schedule:
             base.set_payload(schedule[cycle])
         agent.reset(obs)
+        frame_obs, frame_reward, in_frame = obs, 0.0, 0
         for i in range(n_steps):
-            action = agent.act(obs)
-            next_obs, reward, terminated, truncated, info = env.step(action)
-            agent.observe(obs, action, float(reward), next_obs)
-            obs = next_obs
+            if in_frame == 0:
+                action = agent.act(frame_obs)
+            obs, reward, terminated, truncated, info = env.step(action)
+            frame_reward += float(reward)
+            in_frame += 1
+            ended = terminated or truncated
+            if in_frame == frame_skip or ended or i == n_steps - 1:
+                agent.observe(frame_obs, action, frame_reward / in_frame, obs)
+                frame_obs, frame_reward, in_frame = obs, 0.0, 0
             q_d = ref.sample(info["step"])[:3]
             if info["cycle"] != cycle:
                 if 0 <= cycle < n_cycles:
@@ -246,7 +271,7 @@ def run_agent(
                 _record(trace, i, info, q_d)
             if (i + 1) % _PROGRESS_CHUNK == 0:
                 bar.update(_PROGRESS_CHUNK)
-            if terminated or truncated:
+            if ended:
                 termination = info.get("termination")
                 break
         if 0 <= cycle < n_cycles and score.n:

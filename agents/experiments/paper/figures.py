@@ -1,4 +1,5 @@
-"""The reproduction's figures (paper Figs. 1-3, plus the payload experiment), as PNG files."""
+"""The reproduction's figures (paper Figs. 1-3, plus the payload experiment), as PNG files
+(each written under a temporary name and renamed into place)."""
 
 from __future__ import annotations
 
@@ -12,8 +13,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.experiments.paper.report import INIT_NAMES, Series
-from agents.experiments.paper.runs import INITS, Settings
+from agents.experiments.paper.claims import INIT_NAMES, INITS
+from agents.experiments.paper.records import Series
+from agents.files import atomic_path
 
 Trace = dict[str, NDArray[Any]]
 COLORS = {
@@ -33,7 +35,8 @@ def _cycle(trace: Trace, cycle: int) -> Trace:
 
 def _save(fig: plt.Figure, path: Path) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return path
 
@@ -97,8 +100,11 @@ def fig2(series: dict[str, Series], path: Path) -> Path:
     return _save(fig, path)
 
 
-def fig3(traces: dict[str, Trace], last_cycle: int, path: Path) -> Path:
-    """Fig. 3: PD vs LWPR-FF (RBD), task-space XY and ZY paths, first and last cycle."""
+def fig3(traces: dict[str, Trace], last_cycle: int, tc: float, path: Path) -> Path:
+    """Fig. 3: PD vs LWPR-FF (RBD), task-space XY and ZY paths, first and last cycle.
+
+    :param tc: the figure-8's period (s), for the title.
+    """
     fig, axes = plt.subplots(2, 2, figsize=(9, 8))
     runs = (
         ("pd", "PD", [(0, "cycle 0")]),
@@ -122,12 +128,18 @@ def fig3(traces: dict[str, Trace], last_cycle: int, path: Path) -> Path:
             ax.set_title(f"{title}: {names}")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
-    fig.suptitle("Fig. 3: PD vs LWPR-FF with RBD initialisation, Tc = 8 s")
+    fig.suptitle(f"Fig. 3: PD vs LWPR-FF with RBD initialisation, Tc = {tc:g} s")
     return _save(fig, path)
 
 
-def fig_payload(series: dict[str, Series], settings: Settings, path: Path) -> Path:
-    """A payload added halfway: FF's error jumps and stays, LWPR-FF re-adapts."""
+def fig_payload(
+    series: dict[str, Series], payload_cycle: int, payload_kg: float, path: Path
+) -> Path:
+    """A payload added halfway: FF's error jumps and stays, LWPR-FF re-adapts.
+
+    :param payload_cycle: the cycle at whose start it was added.
+    :param payload_kg: its mass (kg).
+    """
     fig, ax = plt.subplots(figsize=(8, 4.2))
     for label, name, color in (
         ("ff-payload", "FF", COLORS["ff"]),
@@ -139,10 +151,10 @@ def fig_payload(series: dict[str, Series], settings: Settings, path: Path) -> Pa
         if e.shape[0] > 1:
             ax.fill_between(cycles, e.min(axis=0), e.max(axis=0), color=color, alpha=0.2)
     ax.axvline(
-        settings.payload_cycle - 0.5,
+        payload_cycle - 0.5,
         color="0.4",
         ls="--",
-        label=f"+{settings.payload_kg:g} kg at the tool",
+        label=f"+{payload_kg:g} kg at the tool",
     )
     ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     ax.set_xlabel("cycle")

@@ -1,32 +1,28 @@
-"""The runs behind the paper's Tables 1-2 and Figures 1-3 (Sec. 5.3), and running them in parallel.
+"""The runs behind the paper's Tables 1-2 and Figures 1-3 (Sec. 5.3), as sweep descriptions.
 
-A :class:`Job` is one :func:`agents.experiments.runner.run_agent` call: an agent (name and
-options), a number of cycles, a seed and an optional payload schedule.
-:func:`plan` lists the jobs of an
-experiment; :func:`run_jobs` runs them in worker processes (each builds its own env and agent,
-so runs are independent and reproducible from their seed) and returns one :class:`JobResult`
-per job.
+:func:`plan` lists the :class:`~agents.experiments.runspec.RunSpec` of an experiment, which
+:func:`agents.experiments.sweep.run_sweep` runs (each builds its own env and agent, so runs
+are independent and reproducible from their description). Residual-policy runs are planned
+only for the shipped policies that load here (:func:`residual_policies`); the others are
+reported with the reason.
 """
 
 from __future__ import annotations
 
-import multiprocessing
-import time
-from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
-from tqdm.auto import tqdm
 
-from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, run_agent
+from agents.experiments.paper import paper_numbers as paper
+from agents.experiments.paper.claims import INITS
+from agents.experiments.runner import DEFAULT_ENV_ID, build_agent
+from agents.experiments.runspec import BabblingSpec, RunSpec
 
-#: Where shipped residual policies live (issue 6); used when present.
-POLICY_DIR = Path(__file__).resolve().parents[1] / "policies"
-INITS = ("mb", "rbd", "gravity")
+#: Where shipped residual policies live; used when present and loadable.
+POLICY_DIR = Path(__file__).resolve().parents[2] / "policies"
 
 
 @dataclass(frozen=True)
@@ -44,13 +40,15 @@ class Settings:
     :param env_kwargs: ``gym.make`` arguments of every run (``Tc``, ``sensor_noise``, ...).
     """
 
-    cycles: int = 50
+    cycles: int = paper.LEARNING_CYCLES
     fixed_cycles: int = 5
     seeds: tuple[int, ...] = (0, 1, 2)
-    babble_points: int = 50_000
+    babble_points: int = paper.BABBLING_POINTS
     payload_kg: float = 1.0
     env_id: str = DEFAULT_ENV_ID
-    env_kwargs: dict[str, Any] = field(default_factory=lambda: {"Tc": 8.0, "sensor_noise": 1.0})
+    env_kwargs: dict[str, Any] = field(
+        default_factory=lambda: {"Tc": paper.TC_S, "sensor_noise": 1.0}
+    )
 
     def __post_init__(self) -> None:
         if not (isinstance(self.cycles, int) and self.cycles >= 2):
@@ -70,154 +68,112 @@ class Settings:
         return self.cycles // 2
 
 
-@dataclass(frozen=True)
-class Job:
-    """One run: ``label`` names it in the results (e.g. ``"lwpr-rbd"``)."""
-
-    label: str
-    agent: str
-    options: dict[str, Any]
-    cycles: int
-    seed: int
-    payload_schedule: dict[int, float] | None = None
-    #: cycles whose per-step trace is kept (for the figures), every ``trace_every``-th step
-    trace_cycles: tuple[int, ...] = ()
-    trace_every: int = 10
-
-    @property
-    def cost(self) -> float:
-        """Rough relative run time, to start the long jobs first."""
-        per_cycle = 3.0 if self.agent == "lwpr-ff" else 1.0
-        babbling = self.options.get("babble_points", 0) / 8000.0
-        return self.cycles * per_cycle + babbling
-
-
 @dataclass
-class JobResult:
-    """A job and what its run measured (``run`` is :meth:`RunResult.to_dict`)."""
+class Residuals:
+    """The shipped residual policies: those that load (by run label) and those skipped.
 
-    job: Job
-    run: dict[str, Any]
-    trace: dict[str, NDArray[Any]] | None
+    :param policies: run label -> policy folder, e.g. ``{"residual-ff": .../residual_ff}``.
+    :param skipped: run label -> why it could not be loaded here.
+    """
 
+    policies: dict[str, Path] = field(default_factory=dict)
+    skipped: dict[str, str] = field(default_factory=dict)
 
-def residual_policies() -> dict[str, Path]:
-    """The shipped residual policies by run label, e.g. ``{"residual-ff": .../residual_ff}``."""
-    return {
-        path.name.replace("_", "-"): path
-        for path in sorted(POLICY_DIR.glob("residual_*"))
-        if (path / "train.json").exists()
-    }
-
-
-def _residual_jobs(settings: Settings, seed: int) -> list[Job]:
-    return [
-        Job(label, "residual", {"path": str(path)}, settings.fixed_cycles, seed)
-        for label, path in residual_policies().items()
-    ]
+    def training(self) -> dict[str, Any]:
+        """Each loaded policy's ``train.json`` (how it was trained), by run label."""
+        return {
+            label: json.loads((path / "train.json").read_text())
+            for label, path in self.policies.items()
+        }
 
 
-def plan(settings: Settings) -> list[Job]:
-    """Every job of the reproduction, longest first.
+def residual_policies(settings: Settings, policy_dir: Path = POLICY_DIR) -> Residuals:
+    """The shipped policies in ``policy_dir``, each tried by building its agent for the
+    experiment's env: without the ``rl`` extra (or for a policy trained for another period)
+    it is skipped, with the reason.
+
+    :param settings: the experiment (its env and kwargs).
+    :param policy_dir: the folder of the policies (one sub-folder each, with ``train.json``).
+    """
+    found = Residuals()
+    for path in sorted(policy_dir.glob("residual_*")):
+        if not (path / "train.json").exists():
+            continue
+        label = path.name.replace("_", "-")
+        try:
+            build_agent("residual", settings.env_id, settings.env_kwargs, path=str(path))
+        except (ImportError, ValueError, OSError) as err:
+            found.skipped[label] = f"{type(err).__name__}: {err}"
+        else:
+            found.policies[label] = path
+    return found
+
+
+def plan(settings: Settings, residuals: Residuals | None = None) -> list[RunSpec]:
+    """Every run of the reproduction.
 
     Per seed: PD, FF and CT (Table 1, Fig. 1, Fig. 3), LWPR-FF with each initialisation over
-    ``cycles`` (Table 2, Fig. 2, Fig. 3), FF and LWPR-FF (RBD) with a payload added halfway
-    (the robustness experiment), and the residual policies that ship with the package.
+    ``cycles`` (Table 2, Fig. 2, Fig. 3; ``mb`` from a babbling data set of ``babble_points``
+    collected on the same env with the run's seed), FF and LWPR-FF (RBD) with a payload added
+    halfway (the robustness experiment), and the residual policies in ``residuals``.
     """
     first, last = 0, settings.cycles - 1
-    jobs: list[Job] = []
+    env = {"env_id": settings.env_id, "env_kwargs": dict(settings.env_kwargs)}
+    specs: list[RunSpec] = []
     for seed in settings.seeds:
         traced = seed == settings.seeds[0]
         fixed_trace = (0,) if traced else ()
         for name in ("pd", "ff", "ct"):
-            jobs.append(Job(name, name, {}, settings.fixed_cycles, seed, trace_cycles=fixed_trace))
-        for init in INITS:
-            options: dict[str, Any] = {"init": init}
-            if init == "mb":
-                options.update(
-                    babble_points=settings.babble_points,
-                    babble_seed=seed,
-                    babble_env=settings.env_id,
-                    babble_env_kwargs=settings.env_kwargs,
+            specs.append(
+                RunSpec(
+                    name,
+                    name,
+                    {},
+                    **env,
+                    seed=seed,
+                    cycles=settings.fixed_cycles,
+                    trace_cycles=fixed_trace,
                 )
-            trace = (first, last) if traced else ()
-            jobs.append(Job(f"lwpr-{init}", "lwpr-ff", options, settings.cycles, seed, None, trace))
+            )
+        for init in INITS:
+            babbling = BabblingSpec(settings.babble_points, seed, **env) if init == "mb" else None
+            specs.append(
+                RunSpec(
+                    f"lwpr-{init}",
+                    "lwpr-ff",
+                    {"init": init},
+                    **env,
+                    seed=seed,
+                    cycles=settings.cycles,
+                    babbling=babbling,
+                    trace_cycles=(first, last) if traced else (),
+                )
+            )
         schedule = {settings.payload_cycle: settings.payload_kg}
-        jobs.append(Job("ff-payload", "ff", {}, settings.cycles, seed, schedule))
-        jobs.append(
-            Job("lwpr-rbd-payload", "lwpr-ff", {"init": "rbd"}, settings.cycles, seed, schedule)
-        )
-        jobs.extend(_residual_jobs(settings, seed))
-    return sorted(jobs, key=lambda j: -j.cost)
-
-
-def run_job(job: Job, settings: Settings) -> JobResult:
-    """Build the job's agent and env, run it, keep the trace of the asked-for cycles."""
-    agent = build_agent(job.agent, settings.env_id, settings.env_kwargs, **job.options)
-    result = run_agent(
-        agent,
-        settings.env_id,
-        job.cycles,
-        job.seed,
-        settings.env_kwargs,
-        progress=False,
-        record=bool(job.trace_cycles),
-        payload_schedule=job.payload_schedule,
-    )
-    trace = None
-    if result.trace is not None:
-        keep = np.isin(result.trace["cycle"], job.trace_cycles)
-        keep &= np.arange(keep.size) % job.trace_every == 0
-        trace = {k: v[keep] for k, v in result.trace.items()}
-    return JobResult(job, result.to_dict(), trace)
-
-
-def run_jobs(
-    jobs: list[Job],
-    settings: Settings,
-    workers: int,
-    on_done: Callable[[JobResult], None] | None = None,
-) -> list[JobResult]:
-    """Run ``jobs`` in ``workers`` processes (1: in this process), with a progress bar.
-
-    A job that fails does not stop the others; once all have ended, the failures are raised
-    together, after ``on_done`` has seen every result that did arrive.
-
-    :param on_done: called with each result as it arrives (e.g. to save it at once).
-    :raises RuntimeError: naming the jobs that failed and why.
-    """
-    if not (isinstance(workers, int) and workers >= 1):
-        raise ValueError(f"workers={workers!r} must be an int >= 1")
-    results: list[JobResult | None] = [None] * len(jobs)
-    failures: list[str] = []
-    bar = tqdm(total=len(jobs), desc="runs", unit="run")
-    start = time.perf_counter()
-
-    def done(index: int, outcome: Callable[[], JobResult]) -> None:
-        job = jobs[index]
-        try:
-            results[index] = outcome()
-        except Exception as err:  # a failed run is reported, not allowed to sink the others
-            failures.append(f"{job.label} seed {job.seed}: {type(err).__name__}: {err}")
-        else:
-            if on_done is not None:
-                on_done(results[index])
-        bar.set_postfix_str(f"{job.label} seed {job.seed}")
-        bar.update()
-
-    try:
-        if workers == 1:
-            for index, job in enumerate(jobs):
-                done(index, lambda job=job: run_job(job, settings))
-        else:
-            context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-                futures = {pool.submit(run_job, job, settings): i for i, job in enumerate(jobs)}
-                for future in as_completed(futures):
-                    done(futures[future], future.result)
-    finally:
-        bar.close()
-    bar.write(f"{len(jobs)} runs in {time.perf_counter() - start:.0f} s")
-    if failures:
-        raise RuntimeError(f"{len(failures)} of {len(jobs)} runs failed:\n" + "\n".join(failures))
-    return [r for r in results if r is not None]
+        for label, agent, options in (
+            ("ff-payload", "ff", {}),
+            ("lwpr-rbd-payload", "lwpr-ff", {"init": "rbd"}),
+        ):
+            specs.append(
+                RunSpec(
+                    label,
+                    agent,
+                    options,
+                    **env,
+                    seed=seed,
+                    cycles=settings.cycles,
+                    payload_schedule=schedule,
+                )
+            )
+        for label, path in (residuals.policies if residuals else {}).items():
+            specs.append(
+                RunSpec(
+                    label,
+                    "residual",
+                    {"path": str(path)},
+                    **env,
+                    seed=seed,
+                    cycles=settings.fixed_cycles,
+                )
+            )
+    return specs

@@ -1,0 +1,101 @@
+"""Reproduce the paper's Sec. 5.3 experiments (Tables 1-2, Figs. 1-3) on the simulated arm.
+
+    crs-gym reproduce --quick          # about a minute of runs: 1 seed, 10 cycles
+    crs-gym reproduce                  # the full run: 3 seeds, 50 cycles
+    crs-gym reproduce --resume         # reuse the runs an interrupted one saved
+
+Writes tables (``.md``, ``.csv``), figures (``.png``), every run's record (``runs/``), the
+babbling data (``babbling/``), ``summary.md``, ``provenance.json`` and a claim-by-claim check
+that is also printed. The full run writes to ``results/``, ``--quick`` to ``results/quick/``
+unless ``--out`` says otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from agents.experiments.backends import BACKENDS
+from agents.experiments.commands._common import make_parser, run_command
+from agents.files import check_output_path
+
+#: The quick mode: one seed, 10 learning cycles, 10,000 babbling points.
+QUICK = {"cycles": 10, "fixed_cycles": 2, "seeds": 1, "babble_points": 10_000}
+FULL = {"cycles": 50, "fixed_cycles": 5, "seeds": 3, "babble_points": 50_000}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command's arguments."""
+    p = make_parser("reproduce", __doc__)
+    p.add_argument("--quick", action="store_true", help=f"small run: {QUICK}")
+    p.add_argument("--cycles", type=int, help="learning cycles per run (full: 50)")
+    p.add_argument("--fixed-cycles", type=int, help="cycles of each fixed-controller run (full: 5)")
+    p.add_argument("--seeds", type=int, help="number of seeds 0..N-1 (full: 3)")
+    p.add_argument("--babble-points", type=int, help="motor-babbling points (full: 50,000)")
+    p.add_argument("--payload-kg", type=float, default=1.0, help="robustness payload (kg)")
+    p.add_argument("--Tc", type=float, default=8.0, help="figure-8 period (s)")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes")
+    p.add_argument("--backend", choices=BACKENDS, default="local", help="where the runs execute")
+    p.add_argument("--address", help="a running Ray cluster (auto or HOST:PORT), --backend ray")
+    p.add_argument("--out", type=Path, help="output folder (default results/ or results/quick/)")
+    p.add_argument("--readme", type=Path, help="also write the summary into this README")
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="reuse the runs saved in OUT whose whole description matches; rerun the others",
+    )
+    return p
+
+
+def _handle(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    from agents.experiments.paper import Settings, reproduce
+    from agents.experiments.paper.tables import claims_table
+
+    size = dict(QUICK if args.quick else FULL)
+    for key in size:
+        value = getattr(args, key)
+        if value is not None:
+            size[key] = value
+    out = check_output_path(
+        args.out or Path("results/quick" if args.quick else "results"), directory=True
+    )
+    if args.readme is not None:
+        check_output_path(args.readme)
+    settings = Settings(
+        cycles=size["cycles"],
+        fixed_cycles=size["fixed_cycles"],
+        seeds=tuple(range(size["seeds"])),
+        babble_points=size["babble_points"],
+        payload_kg=args.payload_kg,
+        env_kwargs={"Tc": args.Tc, "sensor_noise": 1.0},
+    )
+    command = ("crs-gym reproduce " + shlex.join(argv)).strip()
+    try:
+        checked = reproduce(
+            settings,
+            out,
+            args.workers,
+            command,
+            args.readme,
+            args.resume,
+            args.backend,
+            args.address,
+        )
+    except RuntimeError as err:
+        print(
+            f"crs-gym reproduce: {err}\nthe finished runs are in {out / 'runs'}/", file=sys.stderr
+        )
+        return 1
+    print(claims_table(checked).markdown())
+    print(f"results in {out}/ (summary: {out / 'summary.md'})")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Parse arguments, run, print the claims; returns the exit code."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    return run_command(build_parser(), lambda ns: _handle(ns, args), args)

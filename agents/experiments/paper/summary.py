@@ -1,0 +1,115 @@
+"""The results page (``summary.md``) and its copy in a README between markers."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from agents.experiments.paper.runs import Settings
+from agents.experiments.paper.tables import Table
+from agents.experiments.provenance import machine_text
+from agents.files import atomic_write_text
+
+README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
+TASK_NAMES = {"crs_gym/A460Figure8-v0": "figure-8", "crs_gym/A460Circle-v0": "circle"}
+
+
+def summary_markdown(
+    settings: Settings,
+    tables: dict[str, Table],
+    figure_files: dict[str, Path],
+    wall_time_s: float,
+    command: str,
+    image_prefix: str = "",
+    reused: int = 0,
+    skipped: dict[str, str] | None = None,
+) -> str:
+    """The paper's tables and figures side by side with this run's.
+
+    :param settings: the experiment.
+    :param tables: by name: ``table1, table2, claims, payload, payload_claims, comparison``.
+    :param figure_files: by name: ``fig1, fig2, fig3, payload``.
+    :param wall_time_s: the reproduction's duration (s).
+    :param command: the command line that made it.
+    :param image_prefix: prepended to the figure file names (a README elsewhere).
+    :param reused: runs that came from an earlier invocation (``resume``).
+    :param skipped: runs not planned, by label, with the reason.
+    """
+
+    def img(key: str, alt: str) -> str:
+        return f"![{alt}]({image_prefix}{figure_files[key].name})"
+
+    seeds = len(settings.seeds)
+    kwargs = settings.env_kwargs
+    task = TASK_NAMES.get(settings.env_id, settings.env_id)
+    intro = (
+        f"Simulated CRS A460, {task} at Tc = {kwargs.get('Tc', 8.0):g} s, "
+        f"{settings.cycles} learning cycles, {seeds} seed{'s' if seeds > 1 else ''} "
+        f"(mean ± std over seeds), encoder noise {kwargs.get('sensor_noise', 1.0):g} "
+        f"count, {settings.babble_points:,} motor-babbling points. Made by `{command}` in "
+        f"{wall_time_s / 60:.1f} min on {machine_text()}"
+        + (f" ({reused} runs reused from an earlier invocation)." if reused else ".")
+    )
+    lines = [intro, ""]
+    if skipped:
+        lines += [
+            "Not run here: "
+            + "; ".join(f"`{label}` ({why})" for label, why in sorted(skipped.items()))
+            + ". The residual runs need the `rl` extra (`pip install -e .[rl]`).",
+            "",
+        ]
+    lines += [
+        "### Table 1: FF vs CT, RMS joint error (deg)",
+        "",
+        tables["table1"].markdown(),
+        img("fig1", "Fig. 1: FF vs CT"),
+        "",
+        "### Table 2: LWPR-FF initialisation, task-space RMS error (mm), first and last cycle",
+        "",
+        tables["table2"].markdown(),
+        img("fig2", "Fig. 2: per-cycle error by initialisation"),
+        "",
+        "### Fig. 3: PD vs LWPR-FF (RBD init), task space",
+        "",
+        img("fig3", "Fig. 3: PD vs LWPR-FF"),
+        "",
+        "### The paper's claims, checked",
+        "",
+        tables["claims"].markdown(),
+        f"### Beyond the paper: a {settings.payload_kg:g} kg payload from cycle "
+        f"{settings.payload_cycle} (avg task RMS, mm)",
+        "",
+        tables["payload"].markdown(),
+        tables["payload_claims"].markdown(),
+        img("payload", "Payload added mid-run"),
+        "",
+        "### All controllers",
+        "",
+        tables["comparison"].markdown(),
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def check_readme(readme: Path) -> None:
+    """Check before any work that ``readme`` can be rewritten and has the results markers.
+
+    :raises ValueError: naming the file and what is missing.
+    :raises FileNotFoundError: when it does not exist.
+    """
+    if not readme.is_file():
+        raise FileNotFoundError(f"README {str(readme)!r} does not exist")
+    text = readme.read_text()
+    if README_START not in text or README_END not in text:
+        raise ValueError(f"{readme} has no {README_START} ... {README_END} markers")
+
+
+def update_readme(readme: Path, body: str) -> None:
+    """Replace the text between the results markers of ``readme`` with ``body`` (atomically).
+
+    :raises ValueError: when the markers are missing.
+    """
+    check_readme(readme)
+    text = readme.read_text()
+    pattern = re.compile(re.escape(README_START) + ".*?" + re.escape(README_END), re.DOTALL)
+    new = pattern.sub(lambda _: f"{README_START}\n{body}{README_END}", text)
+    atomic_write_text(readme, new)

@@ -1,0 +1,223 @@
+"""One run as data: :class:`RunSpec` says everything a run depends on, :func:`run_key` hashes it.
+
+A run is a pure function of its description: the agent (name and options), the env (id and
+kwargs), the seed, the number of cycles, the payload schedule, the motor-babbling data it
+starts from and the code. The key is the SHA-256 of all of that, with every file an option
+names (a residual policy, a babbling data set, a saved model) replaced by the hash of its
+content, so moving a results folder keeps its keys and changing a file changes them.
+:func:`execute` runs a description and returns plain data; :func:`collect_babbling_file`
+collects the motor-babbling data set a description asks for.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from agents.experiments.provenance import code_version
+from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, run_agent
+from agents.files import atomic_path
+
+#: Agent options whose value is a file or folder; the key holds its content hash instead.
+FILE_OPTIONS = ("path", "babble_data", "model_path")
+#: The option through which an ``lwpr-ff`` agent with ``init="mb"`` gets its babbling data.
+BABBLING_OPTION = "babble_data"
+
+
+@dataclass(frozen=True)
+class BabblingSpec:
+    """A motor-babbling data set (paper Sec. 5.3, about 50,000 points), collected under PD.
+
+    :param n_points: training points.
+    :param seed: seeds the babbling motion and the env's encoder noise.
+    :param env_id: env whose plant babbles (its reference sets the region).
+    :param env_kwargs: that env's ``gym.make`` arguments.
+    """
+
+    n_points: int
+    seed: int = 0
+    env_id: str = DEFAULT_ENV_ID
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+    def description(self) -> dict[str, Any]:
+        """Plain data of every field."""
+        return {
+            "n_points": self.n_points,
+            "seed": self.seed,
+            "env_id": self.env_id,
+            "env_kwargs": dict(self.env_kwargs),
+        }
+
+    def key(self) -> str:
+        """Hash of the description and the code version."""
+        return digest({"babbling": self.description(), "code_version": code_version()})
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of :func:`agents.experiments.runner.run_agent`.
+
+    :param label: the run's group name in tables (e.g. ``"lwpr-rbd"``); not part of its key.
+    :param agent: registered agent name.
+    :param options: the agent's options.
+    :param env_id: registered env id.
+    :param env_kwargs: ``gym.make`` arguments (not ``n_cycles``).
+    :param seed: the env's reset seed.
+    :param cycles: trajectory cycles after the lead-in.
+    :param payload_schedule: ``{cycle: kg}`` payload changes.
+    :param babbling: babbling data the agent starts from (given as :data:`BABBLING_OPTION`).
+    :param trace_cycles: cycles whose per-step trace is kept (for figures).
+    :param trace_every: keep every ``trace_every``-th step of those cycles.
+    """
+
+    label: str
+    agent: str
+    options: Mapping[str, Any] = field(default_factory=dict)
+    env_id: str = DEFAULT_ENV_ID
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    seed: int = 0
+    cycles: int = 1
+    payload_schedule: Mapping[int, float] | None = None
+    babbling: BabblingSpec | None = None
+    trace_cycles: tuple[int, ...] = ()
+    trace_every: int = 10
+
+    @property
+    def name(self) -> str:
+        """File-name stem of the run's record: ``<label>_seed<seed>``."""
+        return f"{self.label}_seed{self.seed}"
+
+    def description(self) -> dict[str, Any]:
+        """Plain data of every field but the label (what the run depends on)."""
+        return {
+            "agent": self.agent,
+            "options": dict(self.options),
+            "env_id": self.env_id,
+            "env_kwargs": dict(self.env_kwargs),
+            "seed": self.seed,
+            "cycles": self.cycles,
+            "payload_schedule": {str(k): v for k, v in (self.payload_schedule or {}).items()},
+            "babbling": None if self.babbling is None else self.babbling.description(),
+            "trace_cycles": list(self.trace_cycles),
+            "trace_every": self.trace_every,
+        }
+
+    @property
+    def cost(self) -> float:
+        """Rough relative run time, so that the long runs start first."""
+        per_cycle = 3.0 if self.agent == "lwpr-ff" else 1.0
+        tc = float(self.env_kwargs.get("Tc", 8.0))
+        return self.cycles * per_cycle * tc
+
+
+def _canonical(value: Any) -> Any:
+    """Numbers by value (``8`` and ``8.0`` alike), mappings with string keys, sequences as
+    lists: the form that is hashed."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, int | float | np.integer | np.floating):
+        v = float(value)
+        return repr(v) if math.isfinite(v) else str(v)
+    if isinstance(value, Mapping):
+        return {str(k): _canonical(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | np.ndarray):
+        return [_canonical(v) for v in value]
+    return str(value)
+
+
+def digest(obj: Any) -> str:
+    """SHA-256 hex digest of the canonical JSON of ``obj``."""
+    text = json.dumps(_canonical(obj), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def content_hash(path: str | Path) -> str:
+    """SHA-256 of a file, or of a folder's files (by relative path and content).
+
+    :raises FileNotFoundError: naming the path.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"{str(p)!r} (an input file of a run) does not exist")
+    h = hashlib.sha256()
+    files = sorted(f for f in p.rglob("*") if f.is_file()) if p.is_dir() else [p]
+    for f in files:
+        h.update(f"{f.relative_to(p).as_posix() if p.is_dir() else ''}\0".encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def run_key(spec: RunSpec, options: Mapping[str, Any]) -> str:
+    """The run's key: hash of its description with ``options`` (the options it runs with,
+    babbling file included) and every file option replaced by its content hash, plus the code
+    version.
+
+    :param spec: the run.
+    :param options: ``spec.options`` plus what the sweep filled in (the babbling file).
+    """
+    desc = spec.description()
+    desc["options"] = {
+        k: {"sha256": content_hash(v)} if k in FILE_OPTIONS and v is not None else v
+        for k, v in options.items()
+    }
+    return digest({"run": desc, "code_version": code_version()})
+
+
+def execute(spec: RunSpec, options: Mapping[str, Any], expect_code: str) -> dict[str, Any]:
+    """Run ``spec`` with ``options``: the per-cycle metrics and the kept trace, as plain data.
+
+    :param spec: the run.
+    :param options: the agent's options (``spec.options`` plus the babbling file).
+    :param expect_code: the driver's :func:`code_version`; a worker running other code refuses.
+    :raises RuntimeError: when this process runs other code than the driver.
+    """
+    if code_version() != expect_code:
+        raise RuntimeError(
+            f"this worker runs code {code_version()}, the sweep's driver {expect_code}: "
+            "put the same checkout on every node's PYTHONPATH"
+        )
+    agent = build_agent(spec.agent, spec.env_id, dict(spec.env_kwargs), **options)
+    result = run_agent(
+        agent,
+        spec.env_id,
+        spec.cycles,
+        spec.seed,
+        dict(spec.env_kwargs),
+        progress=False,
+        record=bool(spec.trace_cycles),
+        payload_schedule=None if spec.payload_schedule is None else dict(spec.payload_schedule),
+    )
+    trace: dict[str, NDArray[Any]] | None = None
+    if result.trace is not None:
+        keep = np.isin(result.trace["cycle"], spec.trace_cycles)
+        keep &= np.arange(keep.size) % spec.trace_every == 0
+        trace = {k: v[keep] for k, v in result.trace.items()}
+    return {"run": result.to_dict(), "trace": trace}
+
+
+def collect_babbling_file(spec: BabblingSpec, path: str | Path, expect_code: str) -> str:
+    """Collect the data set ``spec`` describes and save it at ``path`` (atomically).
+
+    :param spec: the data set.
+    :param path: the ``.npz`` file to write.
+    :param expect_code: the driver's :func:`code_version` (as in :func:`execute`).
+    :return: ``path`` as a string.
+    """
+    from agents.babbling import babble
+
+    if code_version() != expect_code:
+        raise RuntimeError(f"this worker runs code {code_version()}, the driver {expect_code}")
+    data = babble(
+        spec.env_id, dict(spec.env_kwargs), n_points=spec.n_points, seed=spec.seed, progress=False
+    )
+    with atomic_path(path) as tmp:
+        data.save(tmp)
+    return str(path)

@@ -1,0 +1,270 @@
+"""The sweep engine: run many :class:`~agents.experiments.runspec.RunSpec` on a backend, save
+each as it finishes, resume what an interrupted sweep left.
+
+Layout of a sweep folder ``OUT``:
+
+- ``babbling/seed<k>_<key>.npz``: motor-babbling data sets, collected once per distinct
+  :class:`~agents.experiments.runspec.BabblingSpec` before the runs that start from them;
+- ``runs/<label>_seed<k>.json`` (+ ``.npz`` with the kept trace): one record per run, holding
+  its description, its key (:func:`~agents.experiments.runspec.run_key`) and its metrics;
+- ``store/<label>_seed<k>.parquet``: the run's rows of the results store
+  (:mod:`agents.experiments.store`), when ``store=True``.
+
+Every file is written under a temporary name and renamed into place, so an interrupted sweep
+loses at most the runs in flight. With ``resume=True`` a record is reused only when its key
+equals the key of the run asked for now; a record that cannot be read is named and rerun.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from tqdm.auto import tqdm
+
+from agents.experiments import backends
+from agents.experiments.provenance import code_version
+from agents.experiments.runspec import (
+    BABBLING_OPTION,
+    BabblingSpec,
+    RunSpec,
+    collect_babbling_file,
+    execute,
+    run_key,
+)
+from agents.files import atomic_path, atomic_write_json
+
+RECORD_FORMAT = "crs-gym run record"
+RECORD_VERSION = 1
+
+
+@dataclass
+class RunRecord:
+    """A finished run: its description, key and what it measured.
+
+    :param spec: the run.
+    :param key: its :func:`~agents.experiments.runspec.run_key`.
+    :param run: :meth:`agents.experiments.runner.RunResult.to_dict`.
+    :param trace: the kept per-step trace, or None.
+    :param reused: True when it came from an earlier invocation.
+    """
+
+    spec: RunSpec
+    key: str
+    run: dict[str, Any]
+    trace: dict[str, NDArray[Any]] | None = None
+    reused: bool = False
+
+
+@dataclass
+class SweepResult:
+    """What :func:`run_sweep` did.
+
+    :param records: the finished runs, in the order of the specs given.
+    :param failures: one line per failed run (name, error), after the rest finished.
+    :param corrupt: one line per record that could not be read and was rerun (path, error).
+    :param wall_time_s: duration of the sweep (s).
+    """
+
+    records: list[RunRecord]
+    failures: list[str] = field(default_factory=list)
+    corrupt: list[str] = field(default_factory=list)
+    wall_time_s: float = 0.0
+
+    @property
+    def reused(self) -> int:
+        """Runs taken from an earlier invocation."""
+        return sum(r.reused for r in self.records)
+
+
+def _task(task: tuple[Any, ...]) -> Any:
+    """What a worker runs: a babbling collection or a run (module level: it is pickled)."""
+    kind, *args = task
+    if kind == "babbling":
+        return collect_babbling_file(*args)
+    return execute(*args)
+
+
+def record_path(out: Path, spec: RunSpec) -> Path:
+    """``OUT/runs/<name>.json``."""
+    return out / "runs" / f"{spec.name}.json"
+
+
+def babbling_path(out: Path, spec: BabblingSpec) -> Path:
+    """``OUT/babbling/seed<k>_<key>.npz``."""
+    return out / "babbling" / f"seed{spec.seed}_{spec.key()[:16]}.npz"
+
+
+def save_record(out: Path, record: RunRecord, options: dict[str, Any]) -> Path:
+    """Write the record (trace first, then the JSON that points to it), both atomically."""
+    path = record_path(out, record.spec)
+    trace_name = None
+    if record.trace is not None:
+        trace_name = path.with_suffix(".npz").name
+        with atomic_path(path.with_suffix(".npz")) as tmp:
+            np.savez_compressed(tmp, __key__=np.array(record.key), **record.trace)
+    atomic_write_json(
+        path,
+        {
+            "format": RECORD_FORMAT,
+            "version": RECORD_VERSION,
+            "key": record.key,
+            "name": record.spec.name,
+            "label": record.spec.label,
+            "description": record.spec.description(),
+            "options": options,
+            "code_version": code_version(),
+            "run": record.run,
+            "trace": trace_name,
+        },
+        indent=None,
+    )
+    return path
+
+
+def load_record(out: Path, spec: RunSpec, key: str) -> tuple[RunRecord | None, str | None]:
+    """The saved record of ``spec`` if its key is ``key``; else ``(None, why)``, where ``why``
+    names the file when it could not be read (None when there is none or its key differs)."""
+    path = record_path(out, spec)
+    if not path.exists():
+        return None, None
+    try:
+        saved = json.loads(path.read_text())
+        if saved.get("format") != RECORD_FORMAT:
+            raise ValueError(f"format {saved.get('format')!r} is not {RECORD_FORMAT!r}")
+        if saved["key"] != key:
+            return None, None
+        run, trace = saved["run"], None
+        if not isinstance(run["cycles"], list):
+            raise ValueError("its 'cycles' is not a list")
+        if saved["trace"] is not None:
+            with np.load(path.parent / saved["trace"], allow_pickle=False) as data:
+                if str(data["__key__"]) != key:
+                    raise ValueError(f"its trace {saved['trace']!r} belongs to another run")
+                trace = {k: data[k] for k in data.files if k != "__key__"}
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        return None, f"run record {str(path)!r} cannot be read ({type(err).__name__}: {err})"
+    return RunRecord(spec, key, run, trace, reused=True), None
+
+
+def _check_specs(specs: Sequence[RunSpec]) -> None:
+    names = [s.name for s in specs]
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise ValueError(f"runs must have distinct label and seed; repeated: {dupes}")
+
+
+def _collect_babbling(
+    out: Path,
+    specs: Sequence[RunSpec],
+    resume: bool,
+    run_args: dict[str, Any],
+    notes: list[str],
+) -> dict[str, str | BaseException]:
+    """Babbling data sets by key: a path, or the error that stopped their collection."""
+    wanted = {s.babbling.key(): s.babbling for s in specs if s.babbling is not None}
+    paths: dict[str, str | BaseException] = {}
+    todo = []
+    for key, bspec in wanted.items():
+        path = babbling_path(out, bspec)
+        if resume and path.exists():
+            try:
+                with np.load(path, allow_pickle=False) as data:
+                    if data["X"].shape[0] != data["Y"].shape[0]:
+                        raise ValueError("X and Y differ in length")
+                paths[key] = str(path)
+                continue
+            except (OSError, ValueError, KeyError) as err:
+                notes.append(f"babbling data {str(path)!r} cannot be read ({err}); collecting")
+        todo.append((key, bspec, path))
+    tasks = [("babbling", b, p, code_version()) for _, b, p in todo]
+    for index, value, error in backends.run_tasks(_task, tasks, **run_args):
+        paths[todo[index][0]] = error if error is not None else value
+    return paths
+
+
+def run_sweep(
+    specs: Sequence[RunSpec],
+    out: str | Path,
+    backend: str = "local",
+    workers: int = 1,
+    address: str | None = None,
+    resume: bool = False,
+    store: bool = False,
+    progress: bool = True,
+) -> SweepResult:
+    """Run every spec (babbling data first), saving each record as it finishes.
+
+    :param specs: the runs; label and seed must identify each.
+    :param out: the sweep folder (layout in the module docs).
+    :param backend: ``"local"`` or ``"ray"`` (:mod:`agents.experiments.backends`).
+    :param workers: parallel processes (local) or CPUs of a local Ray instance.
+    :param address: a running Ray cluster, ``"auto"`` or ``"HOST:PORT"``.
+    :param resume: reuse saved records whose key matches; run the rest.
+    :param store: also write each run's rows of the Parquet store.
+    :param progress: show a progress bar over the runs.
+    :return: records, failures (per run, after the rest finished) and unreadable records.
+    """
+    backends.check_backend(backend, workers, address)
+    _check_specs(specs)
+    out = Path(out)
+    start = time.perf_counter()
+    run_args = {"backend": backend, "workers": workers, "address": address}
+    notes: list[str] = []
+    babbling = _collect_babbling(out, specs, resume, run_args, notes)
+    result = SweepResult(records=[], corrupt=notes)
+    done: dict[int, RunRecord] = {}
+    todo: list[tuple[int, dict[str, Any], str]] = []
+    for i, spec in enumerate(specs):
+        options = dict(spec.options)
+        if spec.babbling is not None:
+            data = babbling[spec.babbling.key()]
+            if isinstance(data, BaseException):
+                result.failures.append(f"{spec.name}: its babbling data failed: {data!r}")
+                continue
+            options[BABBLING_OPTION] = data
+        key = run_key(spec, options)
+        if resume:
+            record, why = load_record(out, spec, key)
+            if why is not None:
+                result.corrupt.append(why + "; rerunning it")
+            if record is not None:
+                done[i] = record
+                continue
+        todo.append((i, options, key))
+    for note in result.corrupt:
+        print(note, file=sys.stderr)
+    if store:
+        from agents.experiments import store as store_mod
+
+        for record in done.values():
+            store_mod.write_part(out, record)
+    todo.sort(key=lambda t: -specs[t[0]].cost)
+    tasks = [("run", specs[i], options, code_version()) for i, options, _ in todo]
+    bar = tqdm(total=len(tasks), desc="runs", unit="run", disable=not progress)
+    try:
+        for index, value, error in backends.run_tasks(_task, tasks, **run_args):
+            i, options, key = todo[index]
+            spec = specs[i]
+            if error is not None:
+                result.failures.append(f"{spec.name}: {type(error).__name__}: {error}")
+            else:
+                record = RunRecord(spec, key, value["run"], value["trace"])
+                save_record(out, record, options)
+                if store:
+                    store_mod.write_part(out, record)
+                done[i] = record
+            bar.set_postfix_str(spec.name)
+            bar.update()
+    finally:
+        bar.close()
+    result.records = [done[i] for i in sorted(done)]
+    result.wall_time_s = time.perf_counter() - start
+    return result
