@@ -1,15 +1,32 @@
-"""The reproduction: claim checks on known numbers, and a small end-to-end run."""
+"""The reproduction: claim checks on known numbers, and small end-to-end runs: what the tables
+hold, resume after a settings change and after a corrupt record, and life without the rl extra."""
 
 from __future__ import annotations
 
 import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from agents.experiments.paper import Settings, plan, reproduce
-from agents.experiments.paper.report import Series, claims, pm
-from agents.experiments.paper.reproduce import README_END, README_START, update_readme
+from agents.experiments.paper.claims import claims
+from agents.experiments.paper.records import Series
+from agents.experiments.paper.runs import Residuals
+from agents.experiments.paper.summary import README_END, README_START, update_readme
+from agents.experiments.paper.tables import pm
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = Settings(
+    cycles=2,
+    fixed_cycles=1,
+    seeds=(0,),
+    babble_points=300,
+    env_kwargs={"Tc": 2.0, "sensor_noise": 1.0},
+)
 
 
 def _series(joint_avg: list[float], task: tuple[float, float, float] = (1.0, 2.0, 0.5)) -> Series:
@@ -34,6 +51,7 @@ def _paper_like() -> dict[str, Series]:
 
 def test_every_claim_holds_on_paper_like_numbers() -> None:
     checked = claims(_paper_like())
+    assert len(checked) == 11
     assert all(c.holds for c in checked), [c.claim for c in checked if not c.holds]
 
 
@@ -59,68 +77,185 @@ def test_mean_and_spread_format() -> None:
 
 
 def test_plan_covers_the_paper_and_the_payload_run() -> None:
-    jobs = plan(Settings(cycles=4, fixed_cycles=1, seeds=(0, 1), babble_points=500))
-    labels = {j.label for j in jobs}
-    assert {
-        "pd",
-        "ff",
-        "ct",
-        "lwpr-mb",
-        "lwpr-rbd",
-        "lwpr-gravity",
-        "ff-payload",
-        "lwpr-rbd-payload",
-    } <= labels
-    payload = [j for j in jobs if j.label == "ff-payload"]
-    assert all(j.payload_schedule == {2: 1.0} for j in payload)
-    mb = next(j for j in jobs if j.label == "lwpr-mb" and j.seed == 1)
-    assert mb.options["babble_seed"] == 1 and mb.options["babble_points"] == 500
+    residuals = Residuals(policies={"residual-ff": Path("x")})
+    specs = plan(Settings(cycles=4, fixed_cycles=1, seeds=(0, 1), babble_points=500), residuals)
+    by_name = {s.name: s for s in specs}
+    labels = ["pd", "ff", "ct", "lwpr-mb", "lwpr-rbd", "lwpr-gravity", "ff-payload"]
+    labels += ["lwpr-rbd-payload", "residual-ff"]
+    assert sorted(by_name) == sorted(f"{label}_seed{k}" for label in labels for k in (0, 1))
+    assert by_name["ff-payload_seed1"].payload_schedule == {2: 1.0}
+    mb = by_name["lwpr-mb_seed1"].babbling
+    assert mb is not None and (mb.seed, mb.n_points) == (1, 500)
+    assert by_name["residual-ff_seed0"].options == {"path": "x"}
+    assert [s for s in specs if s.agent == "residual"] == [
+        by_name["residual-ff_seed0"],
+        by_name["residual-ff_seed1"],
+    ]
+    assert not any(s.agent == "residual" for s in plan(Settings(), Residuals()))
 
 
 @pytest.mark.parametrize(
-    "kwargs",
-    [{"cycles": 1}, {"seeds": ()}, {"seeds": (0, 0)}, {"babble_points": 10}, {"payload_kg": 0.0}],
+    "kwargs, message",
+    [
+        ({"cycles": 1}, "cycles=1 must be an int >= 2"),
+        ({"seeds": ()}, r"seeds=\(\) must be distinct"),
+        ({"seeds": (0, 0)}, r"seeds=\(0, 0\) must be distinct"),
+        ({"babble_points": 10}, "babble_points=10 must be an int >= 100"),
+        ({"payload_kg": 0.0}, "payload_kg=0.0 must be > 0"),
+    ],
 )
-def test_bad_settings_raise(kwargs) -> None:
-    with pytest.raises(ValueError):
+def test_bad_settings_raise(kwargs, message) -> None:
+    with pytest.raises(ValueError, match=message):
         Settings(**kwargs)
 
 
-def test_a_small_reproduction_writes_every_result(tmp_path) -> None:
-    settings = Settings(
-        cycles=2,
-        fixed_cycles=1,
-        seeds=(0,),
-        babble_points=300,
-        env_kwargs={"Tc": 2.0, "sensor_noise": 1.0},
-    )
-    readme = tmp_path / "README.md"
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> tuple[Path, Path, list]:
+    """One small reproduction, with a README to update."""
+    base = tmp_path_factory.mktemp("repro")
+    readme = base / "README.md"
     readme.write_text(f"# x\n{README_START}\nOLD-BODY-7\n{README_END}\nend\n")
-    checked = reproduce(settings, tmp_path / "out", workers=1, readme=readme)
-    out = tmp_path / "out"
-    for name in ("table1", "table2", "claims", "payload", "comparison"):
-        assert (out / f"{name}.md").read_text().startswith("|")
-        assert (out / f"{name}.csv").exists()
+    checked = reproduce(TINY, base / "out", workers=1, readme=readme)
+    return base / "out", readme, checked
+
+
+def _records(out: Path) -> dict[str, dict]:
+    return {p.stem: json.loads(p.read_text()) for p in (out / "runs").glob("*.json")}
+
+
+def _md_rows(path: Path) -> dict[str, list[str]]:
+    lines = path.read_text().splitlines()[2:]
+    cells = [[c.strip() for c in line.strip("|").split("|")] for line in lines]
+    return {row[0]: row[1:] for row in cells}
+
+
+def test_tables_hold_the_runs_numbers(tiny) -> None:
+    out, _, checked = tiny
+    records = _records(out)
+    assert sorted(records) == sorted(s.name for s in plan(TINY, _residuals_of(records)))
+    ff = np.array([c["rms_joint_deg"] for c in records["ff_seed0"]["run"]["cycles"]])
+    table1 = _md_rows(out / "table1.md")
+    assert table1["FF"][:4] == [f"{v:.2f}" for v in [*ff.mean(axis=0), ff.mean()]]
+    assert table1["FF"][4] == "1.75 / 0.88 / 1.51 / 1.38"
+    mb = records["lwpr-mb_seed0"]["run"]["cycles"]
+    table2 = _md_rows(out / "table2.md")
+    assert table2["MB Final"][:3] == [f"{v:.2f}" for v in mb[-1]["rms_task_mm"]]
+    claims_md = (out / "claims.md").read_text() + (out / "payload_claims.md").read_text()
+    assert len(checked) == 14 and all(c.claim in claims_md for c in checked)
+    csv_rows = (out / "per_cycle.csv").read_text().splitlines()
+    assert len(csv_rows) == 1 + sum(len(r["run"]["cycles"]) for r in records.values())
+
+
+def _residuals_of(records: dict[str, dict]) -> Residuals:
+    return Residuals(
+        policies={
+            r["label"]: Path(r["options"]["path"])
+            for r in records.values()
+            if r["description"]["agent"] == "residual"
+        }
+    )
+
+
+def test_records_figures_readme_and_provenance(tiny) -> None:
+    out, readme, _ = tiny
+    record = _records(out)["lwpr-mb_seed0"]
+    assert record["description"]["babbling"]["n_points"] == 300
+    babbling = Path(record["options"]["babble_data"])
+    assert babbling.parent == out / "babbling"
+    with np.load(babbling) as data:
+        assert data["X"].shape == (300, 9)
+    with np.load(out / "traces.npz") as traces:
+        assert set(np.unique(traces["lwpr-rbd/cycle"])) == {0, 1}
     for png in ("fig1_ff_vs_ct", "fig2_lwpr_init", "fig3_pd_vs_lwpr", "payload"):
-        assert (out / f"{png}.png").stat().st_size > 10_000
-    runs = list((out / "runs").glob("*.json"))
-    assert len(runs) == len(plan(settings))
-    run = json.loads(runs[0].read_text())
-    assert {"job", "run"} <= set(run) and run["run"]["cycles"]
-    assert len(checked) >= 10
+        assert (out / f"{png}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     text = readme.read_text()
-    assert "OLD-BODY-7" not in text and "Table 1" in text and "out/fig2_lwpr_init.png" in text
-    assert text.endswith("end\n")
-    # an interrupted or repeated reproduction reuses what was saved and gives the same tables
-    table2 = (out / "table2.md").read_text()
-    (out / "table2.md").unlink()
-    reproduce(settings, out, workers=1, resume=True)
-    assert (out / "table2.md").read_text() == table2
-    assert f"({len(runs)} runs reused" in (out / "summary.md").read_text()
+    summary = (out / "summary.md").read_text()
+    assert "OLD-BODY-7" not in text and text.endswith("end\n")
+    assert summary.replace("](", "](out/") in text
+    prov = json.loads((out / "provenance.json").read_text())
+    assert prov["libraries"]["numpy"] == np.__version__
+    assert prov["libraries"]["python"] == ".".join(map(str, sys.version_info[:3]))
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True)
+    assert prov["git_commit"].startswith(head.stdout.strip())
+    assert f"{prov['machine']['cores']} core" in summary and prov["machine"]["cpu"] in summary
+    assert not list(out.rglob(".*.tmp*")), "temporary files left behind"
+
+
+def test_resume_reruns_exactly_the_runs_whose_settings_changed(tiny, tmp_path) -> None:
+    out = tmp_path / "out"
+    shutil.copytree(tiny[0], out)
+    before = _records(out)
+    heavier = Settings(**{**TINY.__dict__, "payload_kg": 2.0})
+    reproduce(heavier, out, workers=1, resume=True)
+    after = _records(out)
+    changed = sorted(k for k in after if after[k]["key"] != before[k]["key"])
+    assert changed == ["ff-payload_seed0", "lwpr-rbd-payload_seed0"]
+    assert after["ff-payload_seed0"]["description"]["payload_schedule"] == {"1": 2.0}
+    info = json.loads((out / "run_info.json").read_text())
+    assert info["reused"] == len(after) - 2
+    assert "(+2 kg)" in (out / "payload.md").read_text()
+    assert f"({len(after) - 2} runs reused" in (out / "summary.md").read_text()
+
+
+def test_a_corrupt_record_is_named_and_rerun(tiny, tmp_path, capsys) -> None:
+    out = tmp_path / "out"
+    shutil.copytree(tiny[0], out)
+    path = out / "runs" / "ct_seed0.json"
+    good = json.loads(path.read_text())
+    path.write_text(path.read_text()[: len(path.read_text()) // 2])  # a half-written file
+    table1 = (out / "table1.md").read_text()
+    reproduce(TINY, out, workers=1, resume=True)
+    assert str(path) in capsys.readouterr().err
+    info = json.loads((out / "run_info.json").read_text())
+    assert (
+        len(info["unreadable_records_rerun"]) == 1
+        and str(path) in info["unreadable_records_rerun"][0]
+    )
+    assert info["reused"] == info["runs"] - 1
+    assert json.loads(path.read_text())["run"]["cycles"] == good["run"]["cycles"]
+    assert (out / "table1.md").read_text() == table1
+
+
+def test_without_the_rl_extra_the_residual_runs_are_skipped_with_the_reason(tmp_path) -> None:
+    code = (
+        "import sys; sys.modules['stable_baselines3'] = None\n"
+        "from agents.experiments.commands.reproduce import main\n"
+        "raise SystemExit(main(sys.argv[1:]))\n"
+    )
+    args = ["--cycles", "2", "--fixed-cycles", "1", "--seeds", "1", "--babble-points", "300"]
+    args += ["--Tc", "2", "--workers", "1", "--out", str(tmp_path / "out")]
+    proc = subprocess.run(
+        [sys.executable, "-c", code, *args], cwd=ROOT, capture_output=True, text=True, timeout=600
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    names = {p.stem for p in (tmp_path / "out" / "runs").glob("*.json")}
+    assert len(names) == 8 and not any(n.startswith("residual") for n in names)
+    summary = (tmp_path / "out" / "summary.md").read_text()
+    assert (
+        "Not run here: `residual-ff` (ModuleNotFoundError: import of stable_baselines3" in summary
+    )
+    assert "need the `rl` extra" in summary
+    info = json.loads((tmp_path / "out" / "run_info.json").read_text())
+    assert sorted(info["skipped"]) == ["residual-ff", "residual-ff-reference", "residual-pd"]
+
+
+def test_bad_output_paths_fail_before_any_work(tmp_path, capsys) -> None:
+    from agents.experiments.commands.reproduce import main
+
+    afile = tmp_path / "f"
+    afile.write_text("x")
+    assert main(["--quick", "--out", str(afile)]) == 2
+    assert f"output folder {str(afile)!r} exists and is not a folder" in capsys.readouterr().err
+    assert main(["--quick", "--out", str(tmp_path / "o"), "--readme", str(tmp_path)]) == 2
+    assert "is a folder; expected a file path" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
 
 
 def test_update_readme_needs_its_markers(tmp_path) -> None:
     readme = tmp_path / "README.md"
     readme.write_text("no markers\n")
-    with pytest.raises(ValueError, match="markers"):
+    with pytest.raises(
+        ValueError, match=r"has no <!-- results:start --> \.\.\. <!-- results:end -->"
+    ):
         update_readme(readme, "body")
+    assert readme.read_text() == "no markers\n"

@@ -7,10 +7,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
 from agents.experiments.runner import RunResult, build_agent, parse_options, run_agent
+from agents.lwpr_ff import LWPRFFAgent
 from scripts.evaluate import main
 from tests.helpers import FIG8
 
@@ -33,21 +35,85 @@ def recorded() -> RunResult:
     )
 
 
-def test_metrics_are_the_rms_of_the_recorded_cycles(recorded: RunResult) -> None:
+def _stepped_by_hand(
+    frame_skip: int, n_cycles: int = 2, seed: int = 0
+) -> tuple[dict[int, list], list[np.ndarray]]:
+    """Step a 1 ms env with a PD agent made for ``frame_skip`` ms, holding each action for
+    ``frame_skip`` steps; per cycle, the errors of every 1 ms step, from the observation's
+    desired angles and the info's true state. Also the true angles at each frame's end."""
+    agent = build_agent("pd", FIG8, {**FAST, "frame_skip": frame_skip})
+    env = gym.make(FIG8, n_cycles=n_cycles, **FAST)
+    obs, info = env.reset(seed=seed)
+    agent.reset(obs)
+    errors: dict[int, list] = {}
+    frame_ends = []
+    done, step = False, 0
+    while not done:
+        action = agent.act(obs)
+        for _ in range(frame_skip):
+            obs, _, terminated, truncated, info = env.step(action)
+            step += 1
+            done = terminated or truncated
+            if 0 <= info["cycle"] < n_cycles:  # a cycle is [start, end)
+                e_joint = obs[6:9].astype(np.float64) - info["q"]
+                errors.setdefault(info["cycle"], []).append((e_joint, info["x_d"] - info["x"]))
+            if done:
+                break
+        frame_ends.append(info["q"].copy())
+    env.close()
+    return errors, frame_ends
+
+
+def _rms(errors: list) -> tuple[np.ndarray, np.ndarray]:
+    joint = np.array([e for e, _ in errors])
+    task = np.array([t for _, t in errors])
+    return (
+        np.rad2deg(np.sqrt(np.mean(joint**2, axis=0))),
+        1e3 * np.sqrt(np.mean(task**2, axis=0)),
+    )
+
+
+@pytest.mark.parametrize("frame_skip", [1, 3])
+def test_metrics_are_the_rms_of_every_step_of_an_independently_stepped_env(frame_skip) -> None:
+    errors, _ = _stepped_by_hand(frame_skip)
+    agent = build_agent("pd", FIG8, {**FAST, "frame_skip": frame_skip})
+    result = run_agent(agent, FIG8, 2, 0, {**FAST, "frame_skip": frame_skip}, progress=False)
+    assert [c.cycle for c in result.cycles] == sorted(errors) == [0, 1]  # lead-in not scored
+    for c in result.cycles:
+        assert len(errors[c.cycle]) == 2000  # every 1 ms step of the 2 s cycle
+        joint, task = _rms(errors[c.cycle])
+        # the observation's q_d is float32: the runner uses the exact reference
+        np.testing.assert_allclose(c.rms_joint_deg, joint, rtol=1e-4)
+        np.testing.assert_allclose(c.rms_task_mm, task, rtol=1e-12)
+        assert c.rms_joint_deg_avg == pytest.approx(np.mean(c.rms_joint_deg), rel=1e-12)
+        assert c.num_rfs is None
+
+
+def test_holding_actions_is_the_envs_own_frame_skip() -> None:
+    """The runner steps at 1 ms and holds the action; the env's frame_skip=3 gives the same
+    arm at every frame's end, bit for bit."""
+    _, held = _stepped_by_hand(3)
+    agent = build_agent("pd", FIG8, {**FAST, "frame_skip": 3})
+    env = gym.make(FIG8, n_cycles=2, frame_skip=3, **FAST)
+    obs, _ = env.reset(seed=0)
+    agent.reset(obs)
+    native, done = [], False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(agent.act(obs))
+        native.append(info["q"].copy())
+        done = terminated or truncated
+    env.close()
+    n = len(held) - 1  # the env's last action runs past the end; the runner stops there
+    assert len(native) >= n > 1600  # 5 s of 3 ms frames
+    np.testing.assert_array_equal(np.array(native[:n]), np.array(held[:n]))
+
+
+def test_trace_holds_every_step(recorded: RunResult) -> None:
     trace = recorded.trace
     assert trace is not None
-    assert trace["cycle"][0] == -1  # the lead-in is traced ...
-    assert [c.cycle for c in recorded.cycles] == [0, 1]  # ... but not scored
-    for c in recorded.cycles:
-        sel = trace["cycle"] == c.cycle
-        assert sel.sum() == 2000
-        joint = np.rad2deg(np.sqrt(np.mean((trace["q_d"][sel] - trace["q"][sel]) ** 2, axis=0)))
-        task = 1e3 * np.sqrt(np.mean((trace["x_d"][sel] - trace["x"][sel]) ** 2, axis=0))
-        np.testing.assert_allclose(c.rms_joint_deg, joint, rtol=1e-9)
-        np.testing.assert_allclose(c.rms_task_mm, task, rtol=1e-9)
-        assert c.rms_joint_deg_avg == pytest.approx(joint.mean())
-        assert c.num_rfs is None
-    assert np.all(np.diff(trace["time"]) > 0)
+    assert trace["cycle"][0] == -1 and trace["cycle"][-1] == 2  # the state at the end
+    assert np.sum(trace["cycle"] == 0) == np.sum(trace["cycle"] == 1) == 2000
+    np.testing.assert_allclose(np.diff(trace["time"]), 1e-3, rtol=1e-9)
     assert np.all(np.abs(trace["volts"]) <= 32)
 
 
@@ -97,8 +163,10 @@ def test_bad_run_arguments(kwargs: dict, message: str) -> None:
 
 def test_agent_for_another_period_is_refused() -> None:
     agent = build_agent("pd", FIG8, {"frame_skip": 2})
-    with pytest.raises(ValueError, match=r"dt=0\.002"):
+    with pytest.raises(ValueError, match=r"made for dt=0\.002, the env steps 0\.001 s"):
         run_agent(agent, FIG8, progress=False)
+    with pytest.raises(ValueError, match=r"frame_skip=0 must be an int >= 1"):
+        run_agent(build_agent("pd"), FIG8, env_kwargs={"frame_skip": 0}, progress=False)
 
 
 def test_parse_options_reads_literals() -> None:
@@ -147,7 +215,8 @@ def test_evaluate_writes_per_cycle_json_and_model(tmp_path: Path) -> None:
     assert cfg["seed"] == 3 and cfg["env_kwargs"] == {"Tc": 2.0}
     assert cfg["agent"]["config"]["init"] == "gravity"
     assert cfg["agent"]["config"]["update_every"] == 5
-    assert data["wall_time_s"] > 0 and model.exists()
+    saved = LWPRFFAgent.load(model, build_agent("pd", FIG8, FAST).spec)
+    assert list(saved.num_rfs) == data["cycles"][-1]["num_rfs"]
 
 
 @pytest.mark.parametrize(
