@@ -1,25 +1,26 @@
 """Where the runs of a sweep execute: a local process pool (the default) or a Ray cluster.
 
-Both run the same picklable ``fn(task)`` on each task and yield ``(index, value, error)`` as
-each finishes, so the caller saves results as they stream in and reports failures after the
-rest. ``local`` needs nothing beyond the standard library (1 worker: in this process);
-``ray`` (the ``scale`` extra) submits each task as a Ray task of 1 CPU, to a running cluster
-with ``address`` (``"auto"`` or ``"HOST:PORT"``) or to a local one started for the sweep.
+Both run the same picklable ``fn(task)`` on each task (:class:`Executor`) and hand back
+``(tag, value, error)`` as each finishes, so the caller saves results as they stream in,
+submits the tasks that waited for them, and reports failures after the rest. ``local`` needs
+nothing beyond the standard library (1 worker: in this process); ``ray`` (the ``scale``
+extra) submits each task as a Ray task of 1 CPU, to a running cluster with ``address``
+(``"auto"`` or ``"HOST:PORT"``) or to a local one started for the sweep.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
-from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Hashable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Any
 
 import agents
 
 BACKENDS = ("local", "ray")
-Outcome = tuple[int, Any, BaseException | None]
+Outcome = tuple[Hashable, Any, BaseException | None]
 
 
 def check_backend(backend: str, workers: int, address: str | None) -> None:
@@ -40,42 +41,93 @@ def check_backend(backend: str, workers: int, address: str | None) -> None:
             raise ValueError("backend='ray' needs Ray: pip install 'crs-gym[scale]'") from err
 
 
-def run_tasks(
-    fn: Callable[[Any], Any],
-    tasks: Sequence[Any],
-    backend: str = "local",
-    workers: int = 1,
-    address: str | None = None,
-) -> Iterator[Outcome]:
-    """Run ``fn(task)`` for every task; yield ``(index, value, None)`` or ``(index, None,
-    error)`` in the order they finish.
+class Executor:
+    """Runs ``fn(task)`` on a backend; tasks may be submitted while others run.
+
+    Use as a context manager: :meth:`submit` tasks under a tag, then :meth:`wait_one` returns
+    ``(tag, value, error)`` of the next task to finish (``error`` None on success) while
+    :attr:`pending` is non-zero.
 
     :param fn: a module-level function (it is pickled to the workers).
-    :param tasks: its arguments, each picklable.
     :param backend: ``"local"`` or ``"ray"``.
-    :param workers: local processes, or the CPUs of a local Ray instance.
+    :param workers: local processes (1: in this process), or the CPUs of a local Ray instance.
     :param address: a running Ray cluster (``"auto"``, ``"HOST:PORT"``); None starts one.
     """
-    check_backend(backend, workers, address)
-    if not tasks:
-        return
-    if backend == "ray":
-        yield from _run_ray(fn, tasks, workers, address)
-    elif workers == 1:
-        for index, task in enumerate(tasks):
+
+    def __init__(
+        self,
+        fn: Callable[[Any], Any],
+        backend: str = "local",
+        workers: int = 1,
+        address: str | None = None,
+    ) -> None:
+        check_backend(backend, workers, address)
+        self.fn, self.backend, self.workers, self.address = fn, backend, workers, address
+        self._queue: list[tuple[Hashable, Any]] = []  # in-process: not yet run
+        self._futures: dict[Any, Hashable] = {}
+        self._pool: ProcessPoolExecutor | None = None
+        self._remote: Any = None
+        self._started_ray = False
+
+    def __enter__(self) -> Executor:
+        if self.backend == "ray":
+            self._remote, self._started_ray = _ray_remote(self.fn, self.workers, self.address)
+        elif self.workers > 1:
+            context = multiprocessing.get_context("spawn")
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+        if self._started_ray:
+            import ray
+
+            ray.shutdown()
+
+    @property
+    def pending(self) -> int:
+        """Tasks submitted and not yet returned by :meth:`wait_one`."""
+        return len(self._queue) + len(self._futures)
+
+    def submit(self, tag: Hashable, task: Any) -> None:
+        """Start ``fn(task)`` (in-process: queue it); its outcome comes back under ``tag``."""
+        if self._remote is not None:
+            self._futures[self._remote.remote(task)] = tag
+        elif self._pool is not None:
+            self._futures[self._pool.submit(self.fn, task)] = tag
+        else:
+            self._queue.append((tag, task))
+
+    def wait_one(self) -> Outcome:
+        """Block until a task finishes; its ``(tag, value, error)``."""
+        if self._queue:
+            tag, task = self._queue.pop(0)
             try:
-                value = fn(task)
-            except Exception as err:  # reported per run by the caller
-                yield index, None, err
-            else:
-                yield index, value, None
-    else:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = {pool.submit(fn, task): i for i, task in enumerate(tasks)}
-            for future in as_completed(futures):
-                error = future.exception()
-                yield futures[future], None if error else future.result(), error
+                return tag, self.fn(task), None
+            except Exception as err:  # reported per task by the caller
+                return tag, None, err
+        if not self._futures:
+            raise RuntimeError("wait_one() with no task pending")
+        if self._remote is not None:
+            return self._wait_ray()
+        done, _ = wait(self._futures, return_when=FIRST_COMPLETED)
+        future = next(iter(done))
+        tag = self._futures.pop(future)
+        error = future.exception()
+        return tag, None if error else future.result(), error
+
+    def _wait_ray(self) -> Outcome:
+        import ray
+
+        (ref,), _ = ray.wait(list(self._futures), num_returns=1)
+        tag = self._futures.pop(ref)
+        try:
+            return tag, ray.get(ref), None
+        except ray.exceptions.RayTaskError as err:
+            return tag, None, err.cause if err.cause is not None else err
+        except ray.exceptions.RayError as err:
+            return tag, None, err
 
 
 def _code_root() -> str:
@@ -83,9 +135,12 @@ def _code_root() -> str:
     return str(Path(agents.__file__).resolve().parents[1])
 
 
-def _run_ray(
-    fn: Callable[[Any], Any], tasks: Sequence[Any], workers: int, address: str | None
-) -> Iterator[Outcome]:
+def _ray_remote(fn: Callable[[Any], Any], workers: int, address: str | None) -> tuple[Any, bool]:
+    """``fn`` as a Ray remote function of 1 CPU, and whether Ray was started here.
+
+    Ray's workers get this checkout first on their ``PYTHONPATH``, so they run the driver's
+    code (checked by each task against the driver's code version).
+    """
     import ray
 
     started = False
@@ -102,21 +157,4 @@ def _run_ray(
         else:
             ray.init(address=address, runtime_env=runtime_env, log_to_driver=False)
         started = True
-    try:
-        remote = ray.remote(num_cpus=1, max_retries=0)(fn)
-        refs = {remote.remote(task): i for i, task in enumerate(tasks)}
-        pending = list(refs)
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            for ref in done:
-                try:
-                    value = ray.get(ref)
-                except ray.exceptions.RayTaskError as err:
-                    yield refs[ref], None, err.cause if err.cause is not None else err
-                except ray.exceptions.RayError as err:
-                    yield refs[ref], None, err
-                else:
-                    yield refs[ref], value, None
-    finally:
-        if started:
-            ray.shutdown()
+    return ray.remote(num_cpus=1, max_retries=0)(fn), started

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("evaluate", "run one agent on one env for N cycles, write per-cycle errors"),
     "reproduce": ("reproduce", "reproduce the paper's tables and figures (Sec. 5.3)"),
+    "sweep": ("sweep", "run a grid of runs on a local pool or Ray; plot and export the results"),
 }
 
 

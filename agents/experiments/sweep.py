@@ -161,33 +161,60 @@ def _check_specs(specs: Sequence[RunSpec]) -> None:
         raise ValueError(f"runs must have distinct label and seed; repeated: {dupes}")
 
 
-def _collect_babbling(
-    out: Path,
-    specs: Sequence[RunSpec],
-    resume: bool,
-    run_args: dict[str, Any],
-    notes: list[str],
-) -> dict[str, str | BaseException]:
-    """Babbling data sets by key: a path, or the error that stopped their collection."""
-    wanted = {s.babbling.key(): s.babbling for s in specs if s.babbling is not None}
-    paths: dict[str, str | BaseException] = {}
-    todo = []
-    for key, bspec in wanted.items():
-        path = babbling_path(out, bspec)
-        if resume and path.exists():
-            try:
-                with np.load(path, allow_pickle=False) as data:
-                    if data["X"].shape[0] != data["Y"].shape[0]:
-                        raise ValueError("X and Y differ in length")
-                paths[key] = str(path)
-                continue
-            except (OSError, ValueError, KeyError) as err:
-                notes.append(f"babbling data {str(path)!r} cannot be read ({err}); collecting")
-        todo.append((key, bspec, path))
-    tasks = [("babbling", b, p, code_version()) for _, b, p in todo]
-    for index, value, error in backends.run_tasks(_task, tasks, **run_args):
-        paths[todo[index][0]] = error if error is not None else value
-    return paths
+def _babbling_on_disk(out: Path, bspec: BabblingSpec, notes: list[str]) -> str | None:
+    """The saved data set of ``bspec`` if it can be read, else None (noted when unreadable)."""
+    path = babbling_path(out, bspec)
+    if not path.exists():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if data["X"].shape[0] != data["Y"].shape[0]:
+                raise ValueError("X and Y differ in length")
+    except (OSError, ValueError, KeyError) as err:
+        notes.append(f"babbling data {str(path)!r} cannot be read ({err}); collecting it again")
+        print(notes[-1], file=sys.stderr)
+        return None
+    return str(path)
+
+
+class _Sweep:
+    """The bookkeeping of one :func:`run_sweep`: which runs wait for which babbling data,
+    which are done, which failed."""
+
+    def __init__(self, specs: Sequence[RunSpec], out: Path, resume: bool, store: bool) -> None:
+        self.specs, self.out, self.resume, self.store = specs, out, resume, store
+        self.result = SweepResult(records=[])
+        self.done: dict[int, RunRecord] = {}
+        self.todo: dict[int, tuple[dict[str, Any], str]] = {}  # index -> (options, key)
+        self.babbling: dict[str, str] = {}  # babbling key -> saved file
+
+    def prepare(self, i: int) -> bool:
+        """Resolve run ``i``'s options and key; reuse its record if allowed. True: to run."""
+        spec = self.specs[i]
+        options = dict(spec.options)
+        if spec.babbling is not None:
+            options[BABBLING_OPTION] = self.babbling[spec.babbling.key()]
+        key = run_key(spec, options)
+        if self.resume:
+            record, why = load_record(self.out, spec, key)
+            if why is not None:
+                self.result.corrupt.append(why + "; rerunning it")
+                print(self.result.corrupt[-1], file=sys.stderr)
+            if record is not None:
+                self.finish(i, record, options)
+                return False
+        self.todo[i] = (options, key)
+        return True
+
+    def finish(self, i: int, record: RunRecord, options: dict[str, Any]) -> None:
+        """Save a new record (and its store part) or register a reused one."""
+        if not record.reused:
+            save_record(self.out, record, options)
+        if self.store:
+            from agents.experiments.store import write_part
+
+            write_part(self.out, record)
+        self.done[i] = record
 
 
 def run_sweep(
@@ -200,7 +227,10 @@ def run_sweep(
     store: bool = False,
     progress: bool = True,
 ) -> SweepResult:
-    """Run every spec (babbling data first), saving each record as it finishes.
+    """Run every spec, saving each record as it finishes.
+
+    Babbling data sets are collected first, each once, and a run that needs one starts when it
+    is there; the other runs start at once, longest first.
 
     :param specs: the runs; label and seed must identify each.
     :param out: the sweep folder (layout in the module docs).
@@ -214,57 +244,66 @@ def run_sweep(
     """
     backends.check_backend(backend, workers, address)
     _check_specs(specs)
-    out = Path(out)
+    sweep = _Sweep(specs, Path(out), resume, store)
     start = time.perf_counter()
-    run_args = {"backend": backend, "workers": workers, "address": address}
-    notes: list[str] = []
-    babbling = _collect_babbling(out, specs, resume, run_args, notes)
-    result = SweepResult(records=[], corrupt=notes)
-    done: dict[int, RunRecord] = {}
-    todo: list[tuple[int, dict[str, Any], str]] = []
+    waiting: dict[str, list[int]] = {}  # babbling key -> runs that need it
+    collect: dict[str, BabblingSpec] = {}
+    ready = []
     for i, spec in enumerate(specs):
-        options = dict(spec.options)
-        if spec.babbling is not None:
-            data = babbling[spec.babbling.key()]
-            if isinstance(data, BaseException):
-                result.failures.append(f"{spec.name}: its babbling data failed: {data!r}")
-                continue
-            options[BABBLING_OPTION] = data
-        key = run_key(spec, options)
-        if resume:
-            record, why = load_record(out, spec, key)
-            if why is not None:
-                result.corrupt.append(why + "; rerunning it")
-            if record is not None:
-                done[i] = record
-                continue
-        todo.append((i, options, key))
-    for note in result.corrupt:
-        print(note, file=sys.stderr)
-    if store:
-        from agents.experiments import store as store_mod
-
-        for record in done.values():
-            store_mod.write_part(out, record)
-    todo.sort(key=lambda t: -specs[t[0]].cost)
-    tasks = [("run", specs[i], options, code_version()) for i, options, _ in todo]
-    bar = tqdm(total=len(tasks), desc="runs", unit="run", disable=not progress)
-    try:
-        for index, value, error in backends.run_tasks(_task, tasks, **run_args):
-            i, options, key = todo[index]
-            spec = specs[i]
-            if error is not None:
-                result.failures.append(f"{spec.name}: {type(error).__name__}: {error}")
+        if spec.babbling is None:
+            ready.append(i)
+            continue
+        bkey = spec.babbling.key()
+        if bkey not in sweep.babbling and bkey not in collect:
+            saved = _babbling_on_disk(sweep.out, spec.babbling, sweep.result.corrupt)
+            if resume and saved is not None:
+                sweep.babbling[bkey] = saved
             else:
-                record = RunRecord(spec, key, value["run"], value["trace"])
-                save_record(out, record, options)
-                if store:
-                    store_mod.write_part(out, record)
-                done[i] = record
-            bar.set_postfix_str(spec.name)
-            bar.update()
+                collect[bkey] = spec.babbling
+        if bkey in collect:
+            waiting.setdefault(bkey, []).append(i)
+        else:
+            ready.append(i)
+    code = code_version()
+    bar = tqdm(total=len(collect), desc="runs", unit="run", disable=not progress)
+
+    def submit(executor: backends.Executor, indices: list[int]) -> None:
+        to_run = [i for i in indices if sweep.prepare(i)]
+        for i in sorted(to_run, key=lambda i: -specs[i].cost):
+            executor.submit(("run", i), ("run", specs[i], sweep.todo[i][0], code))
+        bar.total += len(to_run)
+        bar.refresh()
+
+    try:
+        with backends.Executor(_task, backend, workers, address) as executor:
+            for bkey, bspec in collect.items():
+                path = babbling_path(sweep.out, bspec)
+                executor.submit(("babbling", bkey), ("babbling", bspec, path, code))
+            submit(executor, ready)
+            while executor.pending:
+                (kind, tag), value, error = executor.wait_one()
+                bar.update()
+                if kind == "babbling":
+                    if error is not None:
+                        sweep.result.failures += [
+                            f"{specs[i].name}: its babbling data failed: "
+                            f"{type(error).__name__}: {error}"
+                            for i in waiting[tag]
+                        ]
+                        continue
+                    bar.set_postfix_str(f"babbling {Path(value).name}")
+                    sweep.babbling[tag] = value
+                    submit(executor, waiting[tag])
+                    continue
+                spec = specs[tag]
+                bar.set_postfix_str(spec.name)
+                if error is not None:
+                    sweep.result.failures.append(f"{spec.name}: {type(error).__name__}: {error}")
+                    continue
+                options, key = sweep.todo[tag]
+                sweep.finish(tag, RunRecord(spec, key, value["run"], value["trace"]), options)
     finally:
         bar.close()
-    result.records = [done[i] for i in sorted(done)]
-    result.wall_time_s = time.perf_counter() - start
-    return result
+    sweep.result.records = [sweep.done[i] for i in sorted(sweep.done)]
+    sweep.result.wall_time_s = time.perf_counter() - start
+    return sweep.result

@@ -1,0 +1,145 @@
+"""Run a sweep of runs (a grid of seeds, agents, options, env settings) and look at its results.
+
+    crs-gym sweep run sweep.toml --out runs/tc --workers 2
+    crs-gym sweep run --set agent=pd --set seeds=2 --grid env_kwargs.Tc=[2.0,4.0] --out o
+    crs-gym sweep run sweep.toml --out runs/tc --backend ray --address auto --resume
+    crs-gym sweep plot runs/tc --kind cycles --group label --out cycles.png
+    crs-gym sweep plot runs/tc --kind heatmap --x env.Tc --y opt.init --out final.png
+    crs-gym sweep export runs/tc --csv results.csv
+
+The sweep file's fields are described in :mod:`agents.experiments.sweepfile`; the results
+store (one Parquet file per run, ``load_results`` in Python) in :mod:`agents.experiments.store`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from agents.experiments.backends import BACKENDS, check_backend
+from agents.experiments.commands._common import make_parser, run_command
+from agents.experiments.runner import parse_options
+from agents.files import check_output_path
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """``run``, ``plot`` and ``export`` subcommands."""
+    p = make_parser("sweep", __doc__)
+    sub = p.add_subparsers(dest="action", required=True)
+    run = sub.add_parser("run", help="run the sweep (saves each run as it finishes)")
+    run.add_argument("file", nargs="?", type=Path, help="TOML sweep file (optional with --set)")
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="set a field, e.g. agent=pd, env_kwargs.Tc=4.0, seeds=3",
+    )
+    run.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="AXIS=[V1,V2]",
+        help="add a grid axis, e.g. options.init=['rbd','gravity']",
+    )
+    run.add_argument("--out", type=Path, required=True, help="the sweep folder")
+    run.add_argument("--backend", choices=BACKENDS, default="local")
+    run.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    run.add_argument("--address", help="a running Ray cluster: auto or HOST:PORT")
+    run.add_argument("--resume", action="store_true", help="reuse the runs saved in OUT")
+    run.add_argument("--csv", type=Path, help="also export the store as CSV here")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    plot = sub.add_parser("plot", help="error per cycle by group, or a final-error heatmap")
+    plot.add_argument("folder", type=Path, help="a sweep folder")
+    plot.add_argument("--kind", choices=("cycles", "heatmap"), default="cycles")
+    plot.add_argument("--metric", default="task_rms_mm_avg", help="a metric column")
+    plot.add_argument("--group", nargs="+", default=["label"], help="columns of a group")
+    plot.add_argument("--x", help="heatmap: horizontal axis column (e.g. env.Tc)")
+    plot.add_argument("--y", help="heatmap: vertical axis column (e.g. opt.init)")
+    plot.add_argument("--out", type=Path, required=True, help="the PNG to write")
+    export = sub.add_parser("export", help="the results store as one CSV file")
+    export.add_argument("folder", type=Path, help="a sweep folder")
+    export.add_argument("--csv", type=Path, required=True, help="the CSV to write")
+    return p
+
+
+def _fields(args: argparse.Namespace) -> tuple[dict, str]:
+    from agents.experiments.sweepfile import read_sweep_file, set_field
+
+    fields = read_sweep_file(args.file) if args.file is not None else {}
+    for name, value in parse_options(args.set).items():
+        set_field(fields, name, value)
+    for axis, values in parse_options(args.grid).items():
+        fields.setdefault("grid", {})[axis] = values
+    if not fields:
+        raise ValueError("give a sweep file or --set fields (at least --set agent=NAME)")
+    return fields, str(args.file) if args.file is not None else "--set/--grid"
+
+
+def _run(args: argparse.Namespace) -> int:
+    from agents.experiments.store import export_csv
+    from agents.experiments.sweep import run_sweep
+    from agents.experiments.sweepfile import specs_from_fields
+
+    out = check_output_path(args.out, directory=True)
+    if args.csv is not None:
+        check_output_path(args.csv)
+    check_backend(args.backend, args.workers, args.address)
+    fields, source = _fields(args)
+    specs = specs_from_fields(fields, source)
+    result = run_sweep(
+        specs,
+        out,
+        args.backend,
+        args.workers,
+        args.address,
+        args.resume,
+        store=True,
+        progress=not args.no_progress,
+    )
+    print(
+        f"{len(result.records)} of {len(specs)} runs in {out}/ ({result.reused} reused, "
+        f"{result.wall_time_s:.0f} s)"
+    )
+    if result.records and args.csv is not None:
+        print(f"CSV: {export_csv(out, args.csv)}")
+    if result.failures:
+        print(f"{len(result.failures)} runs failed:", *result.failures, sep="\n", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from agents.experiments import sweep_plots
+    from agents.experiments.store import load_results
+
+    check_output_path(args.out)
+    frame = load_results(args.folder)
+    if args.kind == "heatmap":
+        if not (args.x and args.y):
+            raise ValueError("--kind heatmap needs --x and --y (columns, e.g. env.Tc, opt.init)")
+        path = sweep_plots.plot_heatmap(frame, args.out, args.x, args.y, args.metric)
+    else:
+        path = sweep_plots.plot_cycles(frame, args.out, args.metric, args.group)
+    print(path)
+    return 0
+
+
+def _handle(args: argparse.Namespace) -> int:
+    if args.action == "run":
+        return _run(args)
+    if args.action == "plot":
+        return _plot(args)
+    from agents.experiments.store import export_csv
+
+    check_output_path(args.csv)
+    print(export_csv(args.folder, args.csv))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Parse arguments and run the action; returns the exit code."""
+    return run_command(build_parser(), _handle, argv)

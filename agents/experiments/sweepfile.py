@@ -1,0 +1,211 @@
+"""Sweep descriptions: a small TOML file (or the same fields from the command line) -> runs.
+
+A sweep file sets the fields of a run, optionally a list of ``[[runs]]`` that override them,
+and a ``[grid]`` whose every combination is crossed with each run and each seed::
+
+    agent = "lwpr-ff"
+    options = { init = "rbd" }
+    env_id = "crs_gym/A460Figure8-v0"
+    env_kwargs = { Tc = 4.0, sensor_noise = 1.0 }
+    cycles = 2
+    seeds = 3                     # seeds 0, 1, 2 (or a list: [0, 5])
+    payload_schedule = { 1 = 1.0 }  # {cycle: kg}
+    babbling = { n_points = 10000 } # babbling data for init = "mb", collected once per seed
+
+    [grid]
+    "options.init" = ["rbd", "gravity"]
+    "env_kwargs.Tc" = [4.0, 8.0]
+
+    [[runs]]
+    label = "pd"
+    agent = "pd"
+    options = {}
+
+Grid axes are field names, dotted for one entry of ``options`` or ``env_kwargs``. A run's label
+is its ``label`` (default: the agent's name) followed by the grid values it takes, e.g.
+``lwpr-ff_init=rbd_Tc=4.0``. Errors name the field and what was expected.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from agents.experiments.runner import DEFAULT_ENV_ID
+from agents.experiments.runspec import BabblingSpec, RunSpec
+
+#: The fields of a run and their defaults.
+RUN_FIELDS: dict[str, Any] = {
+    "label": None,
+    "agent": None,
+    "options": {},
+    "env_id": DEFAULT_ENV_ID,
+    "env_kwargs": {},
+    "seeds": 1,
+    "cycles": 1,
+    "payload_schedule": {},
+    "babbling": None,
+}
+TOP_FIELDS = (*RUN_FIELDS, "grid", "runs")
+NESTED = ("options", "env_kwargs")
+
+
+def read_sweep_file(path: str | Path) -> dict[str, Any]:
+    """The fields of a TOML sweep file.
+
+    :raises FileNotFoundError: when it does not exist.
+    :raises ValueError: for TOML it cannot parse (with the parser's line and column).
+    """
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib  # type: ignore[no-redef]
+
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"sweep file {str(p)!r} does not exist")
+    try:
+        return tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"sweep file {str(p)!r} is not valid TOML: {err}") from err
+
+
+def set_field(fields: dict[str, Any], name: str, value: Any) -> None:
+    """Set ``name`` (dotted for ``options.<k>``, ``env_kwargs.<k>``, ``grid.<axis>``) in
+    ``fields``, e.g. from ``--set env_kwargs.Tc=4.0`` on the command line."""
+    head, dot, rest = name.partition(".")
+    if dot and head in (*NESTED, "grid"):
+        fields.setdefault(head, {})[rest] = value
+    else:
+        fields[name] = value
+
+
+def _check_keys(where: str, fields: Mapping[str, Any], valid: tuple[str, ...]) -> None:
+    unknown = sorted(set(fields) - set(valid))
+    if unknown:
+        raise ValueError(f"{where}: unknown field(s) {unknown}; valid fields: {list(valid)}")
+
+
+def _int(where: str, name: str, value: Any, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise ValueError(f"{where}: field {name!r}={value!r} must be an int >= {low}")
+    return value
+
+
+def _mapping(where: str, name: str, value: Any) -> dict[str, Any]:
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{where}: field {name!r}={value!r} must be a table (key = value)")
+    return dict(value)
+
+
+def _seeds(where: str, value: Any) -> tuple[int, ...]:
+    if isinstance(value, list):
+        seeds = tuple(_int(where, "seeds", v, 0) for v in value)
+        if not seeds or len(set(seeds)) != len(seeds):
+            raise ValueError(f"{where}: field 'seeds'={value!r} must be distinct ints")
+        return seeds
+    return tuple(range(_int(where, "seeds", value, 1)))
+
+
+def _schedule(where: str, value: Any) -> dict[int, float] | None:
+    out = {}
+    for cycle, kg in _mapping(where, "payload_schedule", value).items():
+        try:
+            c = int(cycle)
+        except ValueError as err:
+            raise ValueError(
+                f"{where}: field 'payload_schedule' key {cycle!r} must be a cycle number"
+            ) from err
+        if isinstance(kg, bool) or not isinstance(kg, int | float) or kg < 0:
+            raise ValueError(f"{where}: field 'payload_schedule.{cycle}'={kg!r} must be kg >= 0")
+        out[c] = float(kg)
+    return out or None
+
+
+def _run_specs(where: str, fields: Mapping[str, Any], suffix: str) -> list[RunSpec]:
+    agent = fields["agent"]
+    if not isinstance(agent, str) or not agent:
+        raise ValueError(f"{where}: field 'agent'={agent!r} must be an agent name")
+    options = _mapping(where, "options", fields["options"])
+    env_kwargs = _mapping(where, "env_kwargs", fields["env_kwargs"])
+    env_id = fields["env_id"]
+    if not isinstance(env_id, str):
+        raise ValueError(f"{where}: field 'env_id'={env_id!r} must be an env id")
+    cycles = _int(where, "cycles", fields["cycles"], 1)
+    schedule = _schedule(where, fields["payload_schedule"])
+    babbling = fields["babbling"]
+    if babbling is not None:
+        babbling = _mapping(where, "babbling", babbling)
+        _check_keys(f"{where}: field 'babbling'", babbling, ("n_points",))
+        n_points = _int(where, "babbling.n_points", babbling.get("n_points"), 100)
+    wants_babbling = agent == "lwpr-ff" and options.get("init") == "mb"
+    if wants_babbling and babbling is None:
+        raise ValueError(f"{where}: init = 'mb' needs field 'babbling' = {{ n_points = N }}")
+    label = fields["label"] if fields["label"] is not None else agent
+    if not isinstance(label, str) or not label:
+        raise ValueError(f"{where}: field 'label'={label!r} must be a non-empty string")
+    return [
+        RunSpec(
+            label + suffix,
+            agent,
+            options,
+            env_id,
+            env_kwargs,
+            seed,
+            cycles,
+            schedule,
+            BabblingSpec(n_points, seed, env_id, env_kwargs) if wants_babbling else None,
+        )
+        for seed in _seeds(where, fields["seeds"])
+    ]
+
+
+def _grid_points(grid: Mapping[str, Any]) -> list[tuple[dict[str, Any], str]]:
+    """Every combination of the grid's axes, with its label suffix."""
+    axes = []
+    for axis, values in grid.items():
+        head = axis.partition(".")[0]
+        if head not in RUN_FIELDS or head in ("label", "seeds"):
+            valid = [f for f in RUN_FIELDS if f not in ("label", "seeds")]
+            raise ValueError(
+                f"grid: axis {axis!r} must be a run field {valid} (dotted for options, env_kwargs)"
+            )
+        if not isinstance(values, list) or not values:
+            raise ValueError(f"grid: axis {axis!r}={values!r} must be a non-empty list of values")
+        axes.append((axis, values))
+    points = []
+    for combo in itertools.product(*(values for _, values in axes)):
+        point = {axis: v for (axis, _), v in zip(axes, combo, strict=True)}
+        suffix = "".join(f"_{axis.rpartition('.')[2]}={v}" for axis, v in point.items())
+        points.append((point, suffix))
+    return points
+
+
+def specs_from_fields(fields: Mapping[str, Any], source: str = "sweep") -> list[RunSpec]:
+    """The runs a sweep description asks for: each of ``runs`` (or the top level alone), for
+    each grid point, for each seed.
+
+    :param fields: the parsed sweep file (:func:`read_sweep_file`), after any ``--set``.
+    :param source: names the description in error messages (e.g. the file's path).
+    :raises ValueError: naming the field that is wrong and what was expected.
+    """
+    _check_keys(source, fields, TOP_FIELDS)
+    base = {**RUN_FIELDS, **{k: v for k, v in fields.items() if k in RUN_FIELDS}}
+    runs = fields.get("runs", [{}])
+    if not isinstance(runs, list) or not runs:
+        raise ValueError(f"{source}: field 'runs' must be a non-empty list of tables ([[runs]])")
+    points = _grid_points(_mapping(source, "grid", fields.get("grid", {})))
+    specs: list[RunSpec] = []
+    for i, run in enumerate(runs):
+        where = f"{source}: runs[{i}]" if "runs" in fields else source
+        _check_keys(where, _mapping(where, "runs", run), tuple(RUN_FIELDS))
+        merged = {**base, **run}
+        for point, suffix in points:
+            one = {k: _mapping(where, k, v) if k in NESTED else v for k, v in merged.items()}
+            for axis, value in point.items():
+                set_field(one, axis, value)
+            at = f" at grid point{suffix}" if suffix else ""
+            specs.extend(_run_specs(where + at, one, suffix))
+    return specs

@@ -1,0 +1,232 @@
+"""The sweep engine: sweep files, the results store, identical results on every backend, and
+resume after an interruption."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.experiments.runspec import BabblingSpec, RunSpec, run_key
+from agents.experiments.store import export_csv, load_results
+from agents.experiments.sweep import run_sweep
+from agents.experiments.sweepfile import specs_from_fields
+
+ROOT = Path(__file__).resolve().parents[1]
+FAST = {"Tc": 2.0}
+SWEEP = {
+    "env_kwargs": FAST,
+    "cycles": 2,
+    "seeds": 2,
+    "runs": [
+        {"label": "pd", "agent": "pd"},
+        {"label": "lwpr", "agent": "lwpr-ff", "options": {"init": "rbd"}},
+    ],
+    "grid": {"env_kwargs.sensor_noise": [0.0, 1.0]},
+}
+
+
+def _metrics(records) -> dict[str, list]:
+    """Everything a run measured but its duration."""
+    return {r.spec.name: [r.run["cycles"], r.run["termination"]] for r in records}
+
+
+@pytest.fixture(scope="module")
+def local(tmp_path_factory):
+    out = tmp_path_factory.mktemp("local")
+    return out, run_sweep(specs_from_fields(SWEEP), out, workers=1, store=True, progress=False)
+
+
+def test_a_sweep_file_expands_to_runs_seeds_and_grid_points() -> None:
+    specs = specs_from_fields(SWEEP)
+    names = sorted(s.name for s in specs)
+    expected = [
+        f"{label}_sensor_noise={noise}_seed{seed}"
+        for label in ("lwpr", "pd")
+        for noise in (0.0, 1.0)
+        for seed in (0, 1)
+    ]
+    assert names == sorted(expected)
+    one = next(s for s in specs if s.name == "lwpr_sensor_noise=1.0_seed1")
+    assert (one.agent, dict(one.options), dict(one.env_kwargs)) == (
+        "lwpr-ff",
+        {"init": "rbd"},
+        {"Tc": 2.0, "sensor_noise": 1.0},
+    )
+    assert SWEEP["env_kwargs"] == FAST  # the grid did not write into the shared table
+    mb = specs_from_fields(
+        {"agent": "lwpr-ff", "options": {"init": "mb"}, "babbling": {"n_points": 500}, "seeds": [3]}
+    )
+    assert mb[0].babbling == BabblingSpec(500, 3, mb[0].env_id, {})
+
+
+@pytest.mark.parametrize(
+    "fields, message",
+    [
+        ({"agent": "pd", "cycle": 2}, r"sweep: unknown field\(s\) \['cycle'\]; valid fields: \["),
+        ({"agent": "pd", "cycles": "2"}, r"field 'cycles'='2' must be an int >= 1"),
+        ({"agent": "pd", "seeds": [0, 0]}, r"field 'seeds'=\[0, 0\] must be distinct"),
+        ({"agent": "pd", "grid": {"Tc": [1.0]}}, r"grid: axis 'Tc' must be a run field"),
+        ({"agent": "pd", "grid": {"cycles": 2}}, r"grid: axis 'cycles'=2 must be a non-empty list"),
+        ({"agent": "pd", "env_kwargs": 4.0}, r"field 'env_kwargs'=4.0 must be a table"),
+        ({"agent": "pd", "payload_schedule": {"x": 1.0}}, r"'payload_schedule' key 'x' must be"),
+        ({"agent": "lwpr-ff", "options": {"init": "mb"}}, r"init = 'mb' needs field 'babbling'"),
+        ({"runs": [{"agent": "pd", "gain": 1}]}, r"runs\[0\]: unknown field\(s\) \['gain'\]"),
+        ({"cycles": 2}, r"field 'agent'=None must be an agent name"),
+    ],
+)
+def test_a_bad_sweep_description_names_the_field(fields, message) -> None:
+    with pytest.raises(ValueError, match=message):
+        specs_from_fields(fields)
+
+
+def test_a_bad_sweep_file_is_named(tmp_path, capsys) -> None:
+    from agents.experiments.commands.sweep import main
+
+    bad = tmp_path / "s.toml"
+    bad.write_text('agent = "pd"\ncycles = [\n')
+    assert main(["run", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert f"sweep file {str(bad)!r} is not valid TOML" in capsys.readouterr().err
+    bad.write_text('agent = "pd"\nTc = 4.0\n')
+    assert main(["run", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert "unknown field(s) ['Tc']" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_key_covers_the_whole_description(tmp_path) -> None:
+    spec = RunSpec("a", "pd", {"kp": 150.0}, env_kwargs=FAST, cycles=2)
+    key = run_key(spec, spec.options)
+    assert (
+        run_key(
+            RunSpec("other-label", "pd", {"kp": 150}, env_kwargs={"Tc": 2}, cycles=2), {"kp": 150}
+        )
+        == key
+    )
+    changed = [
+        RunSpec("a", "pd", {"kp": 151.0}, env_kwargs=FAST, cycles=2),
+        RunSpec("a", "pd", {"kp": 150.0}, env_kwargs={"Tc": 3.0}, cycles=2),
+        RunSpec("a", "pd", {"kp": 150.0}, env_kwargs=FAST, cycles=3),
+        RunSpec("a", "pd", {"kp": 150.0}, env_kwargs=FAST, cycles=2, seed=1),
+        RunSpec("a", "pd", {"kp": 150.0}, env_kwargs=FAST, cycles=2, payload_schedule={1: 1.0}),
+        RunSpec("a", "pd", {"kp": 150.0}, "crs_gym/A460Circle-v0", FAST, cycles=2),
+    ]
+    keys = {run_key(s, s.options) for s in changed}
+    assert len(keys) == len(changed) and key not in keys
+    policy = tmp_path / "policy"
+    policy.mkdir()
+    (policy / "w.bin").write_bytes(b"1")
+    moved = tmp_path / "moved"
+    spec = RunSpec("r", "residual", {"path": str(policy)})
+    first = run_key(spec, spec.options)
+    policy.rename(moved)
+    assert run_key(spec, {"path": str(moved)}) == first  # by content, not by path
+    (moved / "w.bin").write_bytes(b"2")
+    assert run_key(spec, {"path": str(moved)}) != first
+
+
+def test_the_store_holds_one_row_per_run_and_cycle(local, tmp_path) -> None:
+    out, result = local
+    assert not result.failures and len(result.records) == 8
+    frame = load_results(out)
+    assert len(frame) == 16 and frame["name"].nunique() == 8
+    for record in result.records:
+        rows = frame[frame["name"] == record.spec.name].sort_values("cycle")
+        cycles = record.run["cycles"]
+        np.testing.assert_array_equal(rows["task_rms_mm_y"], [c["rms_task_mm"][1] for c in cycles])
+        np.testing.assert_array_equal(
+            rows["joint_rms_deg_avg"], [c["rms_joint_deg_avg"] for c in cycles]
+        )
+        assert set(rows["env.sensor_noise"]) == {record.spec.env_kwargs["sensor_noise"]}
+        assert set(rows["key"]) == {record.key}
+    lwpr = frame[frame["agent"] == "lwpr-ff"]
+    assert set(lwpr["opt.init"]) == {"rbd"} and lwpr["rfs_1"].min() >= 1
+    assert frame.loc[frame["agent"] == "pd", "rfs_1"].isna().all()
+    csv = export_csv(out, tmp_path / "r.csv")
+    import pandas as pd
+
+    again = pd.read_csv(csv)
+    np.testing.assert_allclose(again["task_rms_mm_avg"], frame["task_rms_mm_avg"], rtol=1e-15)
+
+
+def test_two_workers_give_the_same_results_as_one(local, tmp_path) -> None:
+    _, one = local
+    two = run_sweep(specs_from_fields(SWEEP), tmp_path, workers=2, progress=False)
+    assert _metrics(two.records) == _metrics(one.records)
+
+
+def test_the_ray_backend_gives_the_same_results(local, tmp_path) -> None:
+    pytest.importorskip("ray", reason="the ray backend needs the scale extra (ray)")
+    _, reference = local
+    result = run_sweep(
+        specs_from_fields(SWEEP), tmp_path, backend="ray", workers=2, store=True, progress=False
+    )
+    assert not result.failures
+    assert _metrics(result.records) == _metrics(reference.records)
+
+
+def test_failures_are_reported_per_run_after_the_rest(tmp_path) -> None:
+    specs = [
+        RunSpec("bad", "pd", {"gain": 1.0}, env_kwargs=FAST),
+        RunSpec("good", "pd", {}, env_kwargs=FAST),
+    ]
+    result = run_sweep(specs, tmp_path, workers=1, progress=False)
+    assert [r.spec.name for r in result.records] == ["good_seed0"]
+    assert len(result.failures) == 1
+    assert result.failures[0].startswith("bad_seed0: ValueError: unknown option(s) ['gain']")
+
+
+def test_resume_after_a_killed_sweep_equals_an_uninterrupted_one(local, tmp_path) -> None:
+    _, reference = local
+    sweep_file = tmp_path / "s.toml"
+    sweep_file.write_text(_toml(SWEEP))
+    out = tmp_path / "o"
+    cmd = [sys.executable, "scripts/sweep.py", "run", str(sweep_file), "--out", str(out)]
+    cmd += ["--workers", "1", "--no-progress"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(
+        cmd,
+        cwd=ROOT,
+        env=env,
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 300
+    while len(list((out / "runs").glob("*.json"))) < 2 and time.monotonic() < deadline:
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    saved = len(list((out / "runs").glob("*.json")))
+    assert 2 <= saved < 8
+    result = run_sweep(
+        specs_from_fields(SWEEP), out, workers=1, resume=True, store=True, progress=False
+    )
+    assert result.reused == saved and not result.corrupt
+    assert _metrics(result.records) == _metrics(reference.records)
+    assert len(load_results(out)) == 16
+    assert not list(out.rglob(".*.tmp*")), "temporary files left behind"
+
+
+def _toml(fields: dict) -> str:
+    """The sweep description as TOML (enough for the fields used here)."""
+    lines = [
+        f"env_kwargs = {{ Tc = {FAST['Tc']} }}",
+        f"cycles = {fields['cycles']}",
+        f"seeds = {fields['seeds']}",
+        "",
+        "[grid]",
+        '"env_kwargs.sensor_noise" = [0.0, 1.0]',
+    ]
+    for run in fields["runs"]:
+        lines += ["", "[[runs]]", f'label = "{run["label"]}"', f'agent = "{run["agent"]}"']
+        if "options" in run:
+            lines.append("options = " + json.dumps(run["options"]).replace(":", " ="))
+    return "\n".join(lines) + "\n"
