@@ -16,6 +16,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "benchmark": ("benchmark", "speed of the env, the LWPR library and the agents"),
     "train-residual": ("train_residual", "train a residual RL policy over PD or FF (rl extra)"),
     "lwpr-cross": ("lwpr_cross", "LWPR cross benchmarks (2-D, 20-D, 25-D) against the C library"),
+    "reproduce": ("reproduce", "reproduce the paper's tables and figures (Sec. 5.3)"),
+    "sweep": ("sweep", "run a grid of runs on a local pool or Ray; plot and export the results"),
 }
 
 
