@@ -62,8 +62,11 @@ def test_failure_during_training_leaves_the_destination_byte_identical(
     assert [p.name for p in dest.parent.iterdir()] == [dest.name]  # no staged folder left
 
 
-@pytest.mark.slow  # a subprocess importing torch and stable-baselines3: about 20 s
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize(
+    "sig",
+    [pytest.param(signal.SIGINT, marks=pytest.mark.slow), signal.SIGTERM],  # ~12 s each
+    ids=["SIGINT", "SIGTERM"],
+)
 def test_killed_training_leaves_the_destination_byte_identical(
     tmp_path: Path, sig: signal.Signals
 ) -> None:
