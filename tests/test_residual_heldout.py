@@ -1,8 +1,9 @@
 """The shipped residual policies under conditions they were not trained on.
 
-All three were trained on the figure-8 at Tc = 8 s without payload. Here they run at Tc = 6 s,
-with a 1 kg payload the nominal model does not know, and on the vertical circle, each against
-its base controller (one cycle, seed 0; encoder noise hardly matters to these controllers, so
+All three were trained on the figure-8 at Tc = 8 s without payload, on the ``"ideal"`` plant.
+Here they run at Tc = 6 s, with a 1 kg payload the nominal model does not know, on the vertical
+circle, and on the ``"paper"`` plant preset (drivetrain effects on), each against its base
+controller (one cycle, seed 0; encoder noise hardly matters to these controllers, so
 another seed alone would be no test). The assertions are the orderings measured, including the
 one that goes against the residual: the reference-only policy loses to plain FF under the
 payload. Running under other conditions warns (:class:`PolicyConditionsWarning`).
@@ -26,6 +27,7 @@ HELD_OUT = {
     "Tc 6 s": (FIG8, {"Tc": 6.0}, r"Tc: trained 8\.0, now 6\.0"),
     "payload 1 kg": (FIG8, {"payload_kg": 1.0}, r"payload_kg: trained 0\.0, now 1\.0"),
     "circle": (CIRCLE, {}, r"env_id: trained 'crs_gym/A460Figure8-v0', now 'crs_gym/A460Circ"),
+    "paper plant": (FIG8, {"plant": "paper"}, r"plant: trained 'ideal', now 'paper'"),
 }
 BASE = {"residual_ff": "ff", "residual_pd": "pd", "residual_ff_reference": "ff"}
 
@@ -69,8 +71,9 @@ def _held_out(agent: str, condition: str, clock: bool = True) -> CycleMetrics:
 @pytest.mark.parametrize("policy", ["residual_ff", "residual_pd"])
 def test_full_residual_stays_ahead_of_its_base(policy: str, condition: str) -> None:
     """Measured (avg joint deg, residual vs base): over FF 0.027 vs 0.383 (Tc 6 s), 0.035 vs
-    0.289 (1 kg), 0.045 vs 0.297 (circle); over PD 0.226 vs 1.569, 0.188 vs 1.440, 0.142 vs
-    0.712. Ahead, but by less than on the training conditions (0.018 vs 0.362 over FF)."""
+    0.289 (1 kg), 0.045 vs 0.297 (circle), 0.071 vs 0.565 (paper plant); over PD 0.226 vs
+    1.569, 0.188 vs 1.440, 0.142 vs 0.712, 0.261 vs 1.619. Ahead, but by less than on the
+    training conditions (0.018 vs 0.362 over FF)."""
     residual, base = _held_out(policy, condition), _held_out(BASE[policy], condition)
     assert residual.rms_joint_deg_avg < 0.5 * base.rms_joint_deg_avg
     assert residual.rms_task_mm_avg < 0.5 * base.rms_task_mm_avg
@@ -93,6 +96,16 @@ def test_reference_only_residual_loses_to_ff_under_a_payload() -> None:
     ff = _held_out("ff", "payload 1 kg")
     assert residual.rms_joint_deg_avg > ff.rms_joint_deg_avg
     assert residual.rms_task_mm_avg > ff.rms_task_mm_avg
+
+
+def test_reference_only_residual_on_the_paper_plant_helps_joints_not_the_tool() -> None:
+    """Measured: 0.382 vs 0.565 deg, but 3.2577 vs 3.2583 mm, a tie (its z error doubles to
+    5.8 mm while y halves): the joint-space gain does not reach the tool."""
+    residual = _held_out("residual_ff_reference", "paper plant")
+    ff = _held_out("ff", "paper plant")
+    assert residual.rms_joint_deg_avg < 0.75 * ff.rms_joint_deg_avg
+    assert residual.rms_task_mm_avg == pytest.approx(ff.rms_task_mm_avg, rel=0.01)
+    assert residual.rms_task_mm[2] > 2.0 * ff.rms_task_mm[2]
 
 
 def test_at_another_period_the_clock_of_the_conditions_helps() -> None:
