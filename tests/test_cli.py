@@ -139,4 +139,3 @@ def test_module_entry_point_is_the_same_command() -> None:
     )
     assert proc.returncode == 2 and "unknown command 'nope'" in proc.stderr
     assert "Traceback" not in proc.stderr
-

@@ -86,7 +86,8 @@ def test_plan_covers_the_paper_and_the_payload_run() -> None:
     assert by_name["ff-payload_seed1"].payload_schedule == {2: 1.0}
     mb = by_name["lwpr-mb_seed1"].babbling
     assert mb is not None and (mb.seed, mb.n_points) == (1, 500)
-    assert by_name["residual-ff_seed0"].options == {"path": "x"}
+    conditions = {"Tc": 8.0, "sensor_noise": 1.0, "env_id": "crs_gym/A460Figure8-v0"}
+    assert by_name["residual-ff_seed0"].options == {"path": "x", "conditions": conditions}
     assert [s for s in specs if s.agent == "residual"] == [
         by_name["residual-ff_seed0"],
         by_name["residual-ff_seed1"],
@@ -216,7 +217,8 @@ def test_a_corrupt_record_is_named_and_rerun(tiny, tmp_path, capsys) -> None:
     assert (out / "table1.md").read_text() == table1
 
 
-def test_without_the_rl_extra_the_residual_runs_are_skipped_with_the_reason(tmp_path) -> None:
+def test_without_the_rl_extra_every_run_is_made_residual_policies_included(tmp_path) -> None:
+    """The shipped policies run in numpy: the reproduction does not need stable-baselines3."""
     code = (
         "import sys; sys.modules['stable_baselines3'] = None\n"
         "from agents.experiments.commands.reproduce import main\n"
@@ -229,14 +231,11 @@ def test_without_the_rl_extra_the_residual_runs_are_skipped_with_the_reason(tmp_
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     names = {p.stem for p in (tmp_path / "out" / "runs").glob("*.json")}
-    assert len(names) == 8 and not any(n.startswith("residual") for n in names)
-    summary = (tmp_path / "out" / "summary.md").read_text()
-    assert (
-        "Not run here: `residual-ff` (ModuleNotFoundError: import of stable_baselines3" in summary
-    )
-    assert "need the `rl` extra" in summary
+    residual = sorted(n for n in names if n.startswith("residual"))
+    assert len(names) == 11
+    assert residual == ["residual-ff-reference_seed0", "residual-ff_seed0", "residual-pd_seed0"]
     info = json.loads((tmp_path / "out" / "run_info.json").read_text())
-    assert sorted(info["skipped"]) == ["residual-ff", "residual-ff-reference", "residual-pd"]
+    assert info["skipped"] == {}
 
 
 def test_bad_output_paths_fail_before_any_work(tmp_path, capsys) -> None:

@@ -10,8 +10,8 @@ The result is saved in the safe format of :mod:`agents.residual.policy` (arrays 
 pickle), into a staged folder that replaces the destination only when training has finished
 (:func:`agents.files.staged_dir`): an interrupted run leaves the destination as it was.
 :func:`convert_sb3_policy` turns a stable-baselines3 ``model.zip`` with its ``VecNormalize``
-pickle into that format. This module is the project's only stable-baselines3 interface, so the
-training, the extraction of the actor and the converter share it (hence its length).
+pickle into that format. Longer than 400 lines because it is the project's only stable-baselines3
+interface: the training, the extraction of the actor and the converter share its SB3 details.
 """
 
 from __future__ import annotations

@@ -170,7 +170,11 @@ def plan(settings: Settings, residuals: Residuals | None = None) -> list[RunSpec
                 RunSpec(
                     label,
                     "residual",
-                    {"path": str(path)},
+                    # the run's conditions, so the policy's clock follows this Tc and lead-in
+                    {
+                        "path": str(path),
+                        "conditions": {**env["env_kwargs"], "env_id": env["env_id"]},
+                    },
                     **env,
                     seed=seed,
                     cycles=settings.fixed_cycles,
