@@ -12,6 +12,7 @@ from collections.abc import Sequence
 #: command name -> module under agents.experiments.commands, and its one-line help.
 COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("evaluate", "run one agent on one env for N cycles, write per-cycle errors"),
+    "calibrate": ("calibrate", "fit the paper plant to Table 1 (FF and CT joint errors)"),
 }
 
 

@@ -1,0 +1,53 @@
+"""Fit the paper plant's friction, compliance, dead zone, loss, delay and PD gains to Table 1.
+
+``crs-gym calibrate [--generations G] [--popsize P] [--workers W] [--out-plant JSON]
+[--out-report MD]``: CMA-ES on Table 1's six FF/CT joint errors only
+(:mod:`agents.experiments.calibrate`); writes the fitted plant as a preset file (load it with
+``gym.make(id, plant=PATH)``) and a report of each fitted value, its bound and the residual on
+each target.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from pathlib import Path
+
+from tqdm import tqdm
+
+from agents.experiments.commands._common import make_parser, run_command
+from agents.files import atomic_write_text, check_output_path
+
+
+def _handle(args: argparse.Namespace) -> int:
+    from agents.experiments import calibrate as cal
+
+    plant_path = check_output_path(args.out_plant)
+    report_path = check_output_path(args.out_report)
+    bar = tqdm(total=args.generations, desc="calibrate", unit="generation")
+
+    def progress(generation: int, best: float) -> None:
+        bar.update(1)
+        bar.set_postfix(best_cost=f"{best:.4f}")
+
+    try:
+        result = cal.calibrate(args.generations, args.popsize, args.seed, args.workers, progress)
+    finally:
+        bar.close()
+    atomic_write_text(plant_path, json.dumps(cal.preset_document(result), indent=2) + "\n")
+    atomic_write_text(report_path, cal.report_markdown(result))
+    print(f"wrote {plant_path} and {report_path}; cost {result.cost:.4f}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``crs-gym calibrate``."""
+    parser = make_parser("calibrate", __doc__)
+    parser.add_argument("--generations", type=int, default=12, help="CMA-ES iterations")
+    parser.add_argument("--popsize", type=int, default=8, help="candidates per generation")
+    parser.add_argument("--workers", type=int, default=2, help="parallel evaluation processes")
+    parser.add_argument("--seed", type=int, default=0, help="CMA-ES seed")
+    parser.add_argument("--out-plant", type=Path, default=Path("results/calibration/plant.json"))
+    parser.add_argument("--out-report", type=Path, default=Path("results/calibration/report.md"))
+    return run_command(parser, _handle, argv)
