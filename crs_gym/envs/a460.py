@@ -180,6 +180,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             path, kin, float(Tc), DT, float(lead_in), max_acceleration=_QDD_D_MAX
         )
         self.Tc = float(Tc)
+        self._table = self.reference.rows if self.reference.stored else None
         self.joint_lower, self.joint_upper = kin.lower, kin.upper
 
         self._mem = mem = m.new_block()
@@ -298,15 +299,15 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             self.reference,
         )
         n_lead, n_rows = reference.n_lead, reference.n_rows
-        table, base = reference.window(self._k + 1)
-        stored, drive, encoded = reference.stored, self._drive, self._encoded
+        table, base, drive, encoded = self._table, 0, self._drive, self._encoded
+        stored = table is not None
         reward = 0.0
         k = self._k
         k_end = k + self.frame_skip
         while True:
             plant.step(tau)
             k += 1
-            if not stored:
+            if not stored:  # a long reference: the window holding step k's row
                 table, base = reference.window(k)
             r, violation = m.sense(
                 mem, encoders.draw(rng), table, k, n_lead, n_rows, base, encoded, obs
