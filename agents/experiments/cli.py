@@ -12,6 +12,12 @@ from collections.abc import Sequence
 #: command name -> module under agents.experiments.commands, and its one-line help.
 COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("evaluate", "run one agent on one env for N cycles, write per-cycle errors"),
+    "babble": ("babble", "collect motor-babbling data for lwpr-ff init='mb'"),
+    "benchmark": ("benchmark", "speed of the env, the LWPR library and the agents"),
+    "train-residual": ("train_residual", "train a residual RL policy over PD or FF (rl extra)"),
+    "lwpr-cross": ("lwpr_cross", "LWPR cross benchmarks (2-D, 20-D, 25-D) against the C library"),
+    "reproduce": ("reproduce", "reproduce the paper's tables and figures (Sec. 5.3)"),
+    "sweep": ("sweep", "run a grid of runs on a local pool or Ray; plot and export the results"),
     "calibrate": ("calibrate", "fit the paper plant to Table 1 (FF and CT joint errors)"),
 }
 
