@@ -94,22 +94,34 @@ P_JA, P_L, P_DT = len(PARAMS), len(PARAMS) + 1, len(PARAMS) + 2
 N_PARAM_ROWS = len(PARAMS) + 3
 
 
-def check_stable(values: dict[str, NDArray[np.float64]], motor: MotorParams, dt: float) -> None:
-    """Raise unless the explicit parts are stable at ``dt``: the flexspline against the rotor
-    inertia (``K dt^2 / J_a < 1``, half the symplectic-Euler bound) and the LuGre bristle
-    damping (``sigma1 N^2 dt / J_a < 1``).
+def check_stable(
+    values: dict[str, NDArray[np.float64]],
+    motor: MotorParams,
+    dt: float,
+    link_inertia: NDArray[np.float64] | None = None,
+) -> None:
+    """Raise unless the explicit parts are stable at ``dt``: the flexspline between the rotor
+    and the link, ``K dt^2 (1 / J_a + 1 / J_link) < 1`` (half the symplectic-Euler bound of
+    its two-mass mode), and the LuGre bristle damping, ``sigma1 N^2 dt / J_a < 1``.
 
+    :param link_inertia: the link inertia each joint drives (kg m^2); without it only the
+        rotor side is checked.
     :raises ValueError: naming the parameter and the bound.
     """
     ja = motor.armature
     if np.any((values["stiffness"] > 0) & (ja <= 0)):
         raise ValueError("a compliant joint (stiffness > 0) needs a rotor inertia J_rotor > 0")
-    for name, limit in (("stiffness", ja / dt**2), ("lugre_sigma1", ja / (motor.N**2 * dt))):
+    inverse = 1.0 / np.maximum(ja, 1e-300)
+    if link_inertia is not None:
+        inverse = inverse + 1.0 / np.asarray(link_inertia, dtype=np.float64)
+    limits = (("stiffness", 1.0 / (inverse * dt**2)), ("lugre_sigma1", ja / (motor.N**2 * dt)))
+    for name, limit in limits:
         bad = values[name] >= limit
         if np.any(bad & (values[name] > 0)):
             raise ValueError(
                 f"{name}={values[name].tolist()} is too large for a stable {dt * 1e3:g} ms step "
-                f"with the rotor inertia {ja.tolist()} kg m^2: keep it below {limit.tolist()}"
+                f"with the rotor inertia {ja.tolist()} kg m^2 (and the link's): keep it below "
+                f"{np.round(limit, 6).tolist()}"
             )
 
 
@@ -122,6 +134,7 @@ class Drivetrain:
     :param dt: time step (s).
     :param params: storage for :attr:`params` (``(N_PARAM_ROWS, 3)``), e.g. rows of the env's
         memory block; :param state: and :param out: likewise.
+    :param link_inertia: the link inertia per joint, for the stability check (:func:`check_stable`).
     """
 
     def __init__(
@@ -132,8 +145,9 @@ class Drivetrain:
         params: NDArray[np.float64] | None = None,
         state: NDArray[np.float64] | None = None,
         out: NDArray[np.float64] | None = None,
+        link_inertia: NDArray[np.float64] | None = None,
     ) -> None:
-        check_stable(values, motor, dt)
+        check_stable(values, motor, dt, link_inertia)
         n = motor.n_joints
         self.params = np.zeros((N_PARAM_ROWS, n)) if params is None else params
         self.state = np.zeros((len(STATE), n)) if state is None else state

@@ -162,6 +162,11 @@ class A460Plant:
         )
         return np.array(state[4])
 
+    def mass_matrix(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The joint-space inertia matrix at ``q`` (kg m^2), with the armature the plant adds."""
+        M = pin.crba(self.model, self.data, np.asarray(q, dtype=np.float64))
+        return np.triu(M) + np.triu(M, 1).T
+
     def inverse_dynamics(
         self, q: NDArray[np.float64], qd: NDArray[np.float64], qdd: NDArray[np.float64]
     ) -> NDArray[np.float64]:

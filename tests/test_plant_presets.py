@@ -121,3 +121,16 @@ def test_paper_plant_is_deterministic_pickles_and_passes_the_checker() -> None:
         np.testing.assert_array_equal(obs, obs_clone)
         assert r == r_clone
     np.testing.assert_array_equal(info["friction_torque"], info_clone["friction_torque"])
+
+
+def test_the_flexspline_stability_bound_counts_the_link_inertia() -> None:
+    """2e5 N m/rad passes the rotor-side bound (5e5) but not with the elbow's ~0.16 kg m^2;
+    just below the bound (1e5) the arm tracks without blowing up."""
+    with pytest.raises(ValueError, match=r"stiffness=\[200000.0, .* too large for a stable 1 ms"):
+        gym.make(FIG8, plant={"base": "paper", "stiffness": 2e5})
+    env = gym.make(FIG8, plant={"base": "paper", "stiffness": 1e5})
+    obs, _ = env.reset(seed=0)
+    for _ in range(1000):
+        obs, _, terminated, _, info = env.step(pd_volts(obs))
+        assert not terminated
+    assert np.all(np.abs(info["spring_torque"]) < 50.0)

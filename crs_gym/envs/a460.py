@@ -1,7 +1,7 @@
 """The CRS A460 tracking environment: motor voltages in, encoder readings out.
 
-(Over 400 lines: about 110 are the class docstring, the env's user documentation of its
-spaces, reward, info and arguments, which the tests check against the code.)
+Longer than 400 lines because about 120 of them are the class docstring: the env's user
+documentation of its spaces, reward, info and arguments, which the tests check against the code.
 """
 
 from __future__ import annotations
@@ -185,24 +185,19 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
         self._mem = mem = m.new_block()
         rows = m.views(mem)
-        self.drivetrain = (
-            None
-            if is_ideal(plant_values)
-            else Drivetrain(
-                plant_values,
-                self.motor,
-                DT,
-                rows["train_params"],
-                rows["train_state"],
-                rows["train_out"],
-            )
-        )
-        compliant = self.drivetrain is not None and self.drivetrain.compliant
+        ideal = is_ideal(plant_values)
+        compliant = not ideal and bool(np.any(plant_values["stiffness"] > 0))
         # A compliant joint carries the rotor inertia on its motor side, not on the link.
         link_motor = self.motor.replace(J_rotor=0.0) if compliant else self.motor
         self.plant = A460Plant(
             link_motor, DT, gui=render_mode == "human", state=mem[m.STATE : m.STATE_END]
         )
+        # the stability check's link inertia: the mass matrix's diagonal at the start pose
+        link_inertia = np.diag(self.plant.mass_matrix(self.reference.sample(0)[:3]))
+        self.drivetrain = None if ideal else Drivetrain(
+            plant_values, self.motor, DT, rows["train_params"], rows["train_state"],
+            rows["train_out"], link_inertia=link_inertia,
+        )  # fmt: skip
         self.drive = MotorDrive(self.motor, DT, current=rows["i_drive"])
         self._actuate, self._drive = (
             (m.actuate, m.drive) if self.drivetrain is None else (m.actuate_train, m.drive_train)
