@@ -18,6 +18,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "lwpr-cross": ("lwpr_cross", "LWPR cross benchmarks (2-D, 20-D, 25-D) against the C library"),
     "reproduce": ("reproduce", "reproduce the paper's tables and figures (Sec. 5.3)"),
     "sweep": ("sweep", "run a grid of runs on a local pool or Ray; plot and export the results"),
+    "calibrate": ("calibrate", "fit the paper plant to Table 1 (FF and CT joint errors)"),
 }
 
 

@@ -1,7 +1,7 @@
 """The CRS A460 tracking environment: motor voltages in, encoder readings out.
 
-(Over 400 lines: about 110 are the class docstring, the env's user documentation of its
-spaces, reward, info and arguments, which the tests check against the code.)
+Longer than 400 lines because about 120 of them are the class docstring: the env's user
+documentation of its spaces, reward, info and arguments, which the tests check against the code.
 """
 
 from __future__ import annotations
@@ -180,28 +180,24 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             path, kin, float(Tc), DT, float(lead_in), max_acceleration=_QDD_D_MAX
         )
         self.Tc = float(Tc)
+        self._table = self.reference.rows if self.reference.stored else None
         self.joint_lower, self.joint_upper = kin.lower, kin.upper
 
         self._mem = mem = m.new_block()
         rows = m.views(mem)
-        self.drivetrain = (
-            None
-            if is_ideal(plant_values)
-            else Drivetrain(
-                plant_values,
-                self.motor,
-                DT,
-                rows["train_params"],
-                rows["train_state"],
-                rows["train_out"],
-            )
-        )
-        compliant = self.drivetrain is not None and self.drivetrain.compliant
+        ideal = is_ideal(plant_values)
+        compliant = not ideal and bool(np.any(plant_values["stiffness"] > 0))
         # A compliant joint carries the rotor inertia on its motor side, not on the link.
         link_motor = self.motor.replace(J_rotor=0.0) if compliant else self.motor
         self.plant = A460Plant(
             link_motor, DT, gui=render_mode == "human", state=mem[m.STATE : m.STATE_END]
         )
+        # the stability check's link inertia: the mass matrix's diagonal at the start pose
+        link_inertia = np.diag(self.plant.mass_matrix(self.reference.sample(0)[:3]))
+        self.drivetrain = None if ideal else Drivetrain(
+            plant_values, self.motor, DT, rows["train_params"], rows["train_state"],
+            rows["train_out"], link_inertia=link_inertia,
+        )  # fmt: skip
         self.drive = MotorDrive(self.motor, DT, current=rows["i_drive"])
         self._actuate, self._drive = (
             (m.actuate, m.drive) if self.drivetrain is None else (m.actuate_train, m.drive_train)
@@ -298,15 +294,15 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             self.reference,
         )
         n_lead, n_rows = reference.n_lead, reference.n_rows
-        table, base = reference.window(self._k + 1)
-        stored, drive, encoded = reference.stored, self._drive, self._encoded
+        table, base, drive, encoded = self._table, 0, self._drive, self._encoded
+        stored = table is not None
         reward = 0.0
         k = self._k
         k_end = k + self.frame_skip
         while True:
             plant.step(tau)
             k += 1
-            if not stored:
+            if not stored:  # a long reference: the window holding step k's row
                 table, base = reference.window(k)
             r, violation = m.sense(
                 mem, encoders.draw(rng), table, k, n_lead, n_rows, base, encoded, obs
