@@ -230,3 +230,29 @@ def _toml(fields: dict) -> str:
         if "options" in run:
             lines.append("options = " + json.dumps(run["options"]).replace(":", " ="))
     return "\n".join(lines) + "\n"
+
+
+def test_plot_views_and_export_from_the_command_line(local, tmp_path, capsys) -> None:
+    from agents.experiments.commands.sweep import main
+
+    out, _ = local
+    cycles, heat = tmp_path / "c.png", tmp_path / "h.png"
+    assert main(["plot", str(out), "--group", "label", "--out", str(cycles)]) == 0
+    args = ["plot", str(out), "--kind", "heatmap", "--x", "env.sensor_noise", "--y", "agent"]
+    assert main([*args, "--out", str(heat)]) == 0
+    for png in (cycles, heat):
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main([*args[:-1], "opt.nope", "--out", str(heat)]) == 2
+    assert "column(s) ['opt.nope'] are not in the results" in capsys.readouterr().err
+    csv = tmp_path / "all.csv"
+    assert main(["export", str(out), "--csv", str(csv)]) == 0
+    assert len(csv.read_text().splitlines()) == 1 + 16
+
+
+def test_final_errors_take_each_runs_last_cycle(local) -> None:
+    from agents.experiments.sweep_plots import final_errors
+
+    out, result = local
+    final = final_errors(load_results(out), "task_rms_mm_avg")
+    expected = {r.spec.name: r.run["cycles"][-1]["rms_task_mm_avg"] for r in result.records}
+    assert dict(zip(final["name"], final["task_rms_mm_avg"], strict=True)) == expected

@@ -135,26 +135,32 @@ def _code_root() -> str:
     return str(Path(agents.__file__).resolve().parents[1])
 
 
-def _ray_remote(fn: Callable[[Any], Any], workers: int, address: str | None) -> tuple[Any, bool]:
-    """``fn`` as a Ray remote function of 1 CPU, and whether Ray was started here.
+def start_ray(workers: int, address: str | None = None) -> bool:
+    """Connect to a Ray cluster (``address``) or start a local one of ``workers`` CPUs, unless
+    Ray is running in this process already; True when this call started it.
 
     Ray's workers get this checkout first on their ``PYTHONPATH``, so they run the driver's
-    code (checked by each task against the driver's code version).
+    code (each task checks it against the driver's code version).
     """
     import ray
 
-    started = False
-    if not ray.is_initialized():
-        path = os.pathsep.join(p for p in (_code_root(), os.environ.get("PYTHONPATH")) if p)
-        runtime_env = {"env_vars": {"PYTHONPATH": path}}
-        if address is None:
-            ray.init(
-                num_cpus=workers,
-                include_dashboard=False,
-                runtime_env=runtime_env,
-                log_to_driver=False,
-            )
-        else:
-            ray.init(address=address, runtime_env=runtime_env, log_to_driver=False)
-        started = True
+    if ray.is_initialized():
+        return False
+    path = os.pathsep.join(p for p in (_code_root(), os.environ.get("PYTHONPATH")) if p)
+    options: dict[str, Any] = {
+        "runtime_env": {"env_vars": {"PYTHONPATH": path}},
+        "log_to_driver": False,
+    }
+    if address is None:
+        ray.init(num_cpus=workers, include_dashboard=False, **options)
+    else:
+        ray.init(address=address, **options)
+    return True
+
+
+def _ray_remote(fn: Callable[[Any], Any], workers: int, address: str | None) -> tuple[Any, bool]:
+    """``fn`` as a Ray remote function of 1 CPU, and whether Ray was started here."""
+    import ray
+
+    started = start_ray(workers, address)
     return ray.remote(num_cpus=1, max_retries=0)(fn), started

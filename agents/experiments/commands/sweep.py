@@ -6,6 +6,7 @@
     crs-gym sweep plot runs/tc --kind cycles --group label --out cycles.png
     crs-gym sweep plot runs/tc --kind heatmap --x env.Tc --y opt.init --out final.png
     crs-gym sweep export runs/tc --csv results.csv
+    crs-gym sweep bench --runs 24      # backends x 1, 2 workers; a plan for a 500-run study
 
 The sweep file's fields are described in :mod:`agents.experiments.sweepfile`; the results
 store (one Parquet file per run, ``load_results`` in Python) in :mod:`agents.experiments.store`.
@@ -63,6 +64,19 @@ def build_parser() -> argparse.ArgumentParser:
     export = sub.add_parser("export", help="the results store as one CSV file")
     export.add_argument("folder", type=Path, help="a sweep folder")
     export.add_argument("--csv", type=Path, required=True, help="the CSV to write")
+    bench = sub.add_parser("bench", help="time the backends with 1 and 2 workers; plan a study")
+    bench.add_argument("--runs", type=int, default=24, help="runs per timed sweep")
+    bench.add_argument("--rounds", type=int, default=2, help="alternating rounds (fastest kept)")
+    bench.add_argument("--study-runs", type=int, default=500, help="the planned study's runs")
+    bench.add_argument("--study-cycles", type=int, default=20, help="its cycles per run")
+    bench.add_argument("--study-tc", type=float, default=8.0, help="its Tc (s)")
+    bench.add_argument("--cluster-cores", type=int, default=64, help="the cluster's CPUs")
+    bench.add_argument(
+        "--out",
+        type=Path,
+        default=Path("results/sweep_bench.json"),
+        help="JSON to write (and a .md beside it)",
+    )
     return p
 
 
@@ -128,11 +142,29 @@ def _plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench(args: argparse.Namespace) -> int:
+    from agents.experiments import sweep_bench
+    from agents.files import atomic_write_json, atomic_write_text
+
+    out = check_output_path(args.out)
+    result = sweep_bench.benchmark(args.runs, args.rounds)
+    plan = sweep_bench.study_plan(
+        result, args.study_runs, args.study_cycles, args.study_tc, args.cluster_cores
+    )
+    atomic_write_json(out, {**result, "study_plan": plan})
+    text = sweep_bench.markdown(result, plan)
+    atomic_write_text(out.with_suffix(".md"), text)
+    print(text)
+    return 0
+
+
 def _handle(args: argparse.Namespace) -> int:
     if args.action == "run":
         return _run(args)
     if args.action == "plot":
         return _plot(args)
+    if args.action == "bench":
+        return _bench(args)
     from agents.experiments.store import export_csv
 
     check_output_path(args.csv)
