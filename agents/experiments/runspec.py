@@ -24,7 +24,6 @@ from numpy.typing import NDArray
 
 from agents.experiments.provenance import code_version
 from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, run_agent
-from agents.files import atomic_path
 
 #: Agent options whose value is a file or folder; the key holds its content hash instead.
 FILE_OPTIONS = ("path", "babble_data", "model_path")
@@ -211,13 +210,12 @@ def collect_babbling_file(spec: BabblingSpec, path: str | Path, expect_code: str
     :param expect_code: the driver's :func:`code_version` (as in :func:`execute`).
     :return: ``path`` as a string.
     """
-    from agents.babbling import babble
+    from agents.experiments.babbling import collect_babbling
 
     if code_version() != expect_code:
         raise RuntimeError(f"this worker runs code {code_version()}, the driver {expect_code}")
-    data = babble(
+    data = collect_babbling(
         spec.env_id, dict(spec.env_kwargs), n_points=spec.n_points, seed=spec.seed, progress=False
     )
-    with atomic_path(path) as tmp:
-        data.save(tmp)
+    data.save(path)  # atomic: BabblingData.save writes a temporary file and renames it
     return str(path)
