@@ -15,11 +15,17 @@ import pytest
 from agents.experiments.paper import Settings, plan, reproduce
 from agents.experiments.paper.claims import claims
 from agents.experiments.paper.records import Series
-from agents.experiments.paper.runs import Residuals
-from agents.experiments.paper.summary import README_END, README_START, update_readme
-from agents.experiments.paper.tables import pm
+from agents.experiments.paper.runs import POLICY_DIR, Residuals, residual_policies
+from agents.experiments.paper.summary import (
+    README_END,
+    README_START,
+    summary_markdown,
+    update_readme,
+)
+from agents.experiments.paper.tables import Table, pm
 
 ROOT = Path(__file__).resolve().parents[1]
+SUMMARY_TABLES = ("table1", "table2", "claims", "payload", "payload_claims", "comparison")
 TINY = Settings(
     cycles=2,
     fixed_cycles=1,
@@ -216,11 +222,20 @@ def test_a_corrupt_record_is_named_and_rerun(tiny, tmp_path, capsys) -> None:
     assert (out / "table1.md").read_text() == table1
 
 
-def test_without_the_rl_extra_the_residual_runs_are_skipped_with_the_reason(tmp_path) -> None:
+def test_without_the_rl_extra_everything_runs(tmp_path) -> None:
+    """Residual inference needs neither stable-baselines3 nor torch: with both absent, the
+    reproduction still runs every run, the residual policies included."""
     code = (
-        "import sys; sys.modules['stable_baselines3'] = None\n"
+        "import sys\n"
+        "class NotInstalled:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.partition('.')[0] in ('torch', 'stable_baselines3'):\n"
+        "            raise ModuleNotFoundError(f'No module named {name!r}')\n"
+        "sys.meta_path.insert(0, NotInstalled())\n"
         "from agents.experiments.commands.reproduce import main\n"
-        "raise SystemExit(main(sys.argv[1:]))\n"
+        "code = main(sys.argv[1:])\n"
+        "assert 'torch' not in sys.modules and 'stable_baselines3' not in sys.modules\n"
+        "raise SystemExit(code)\n"
     )
     args = ["--cycles", "2", "--fixed-cycles", "1", "--seeds", "1", "--babble-points", "300"]
     args += ["--Tc", "2", "--workers", "1", "--out", str(tmp_path / "out")]
@@ -229,14 +244,29 @@ def test_without_the_rl_extra_the_residual_runs_are_skipped_with_the_reason(tmp_
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     names = {p.stem for p in (tmp_path / "out" / "runs").glob("*.json")}
-    assert len(names) == 8 and not any(n.startswith("residual") for n in names)
-    summary = (tmp_path / "out" / "summary.md").read_text()
-    assert (
-        "Not run here: `residual-ff` (ModuleNotFoundError: import of stable_baselines3" in summary
-    )
-    assert "need the `rl` extra" in summary
+    shipped = sorted(p.name for p in POLICY_DIR.glob("residual_*"))
+    assert len(shipped) == 3
+    assert {f"{n.replace('_', '-')}_seed0" for n in shipped} <= names and len(names) == 11
     info = json.loads((tmp_path / "out" / "run_info.json").read_text())
-    assert sorted(info["skipped"]) == ["residual-ff", "residual-ff-reference", "residual-pd"]
+    assert info["skipped"] == {}
+    assert "Not run here" not in (tmp_path / "out" / "summary.md").read_text()
+
+
+def test_a_policy_that_does_not_load_is_skipped_with_the_reason(tmp_path) -> None:
+    good, broken = tmp_path / "residual_ff", tmp_path / "residual_broken"
+    shutil.copytree(POLICY_DIR / "residual_ff", good)
+    broken.mkdir()
+    shutil.copy(POLICY_DIR / "residual_ff" / "train.json", broken / "train.json")
+    found = residual_policies(TINY, policy_dir=tmp_path)
+    assert found.policies == {"residual-ff": good}
+    assert list(found.skipped) == ["residual-broken"]
+    assert "policy.safetensors" in found.skipped["residual-broken"]
+    labels = {s.label for s in plan(TINY, found)}
+    assert "residual-ff" in labels and "residual-broken" not in labels
+    tables = {name: Table(["a"], [["1"]]) for name in SUMMARY_TABLES}
+    figs = {name: Path(f"{name}.png") for name in ("fig1", "fig2", "fig3", "payload")}
+    text = summary_markdown(TINY, tables, figs, 60.0, "cmd", skipped=found.skipped)
+    assert f"Not run here: `residual-broken` ({found.skipped['residual-broken']})" in text
 
 
 def test_bad_output_paths_fail_before_any_work(tmp_path, capsys) -> None:

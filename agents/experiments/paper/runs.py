@@ -89,8 +89,8 @@ class Residuals:
 
 def residual_policies(settings: Settings, policy_dir: Path = POLICY_DIR) -> Residuals:
     """The shipped policies in ``policy_dir``, each tried by building its agent for the
-    experiment's env: without the ``rl`` extra (or for a policy trained for another period)
-    it is skipped, with the reason.
+    experiment's env: one that does not load here (a missing or damaged file, a dependency
+    that is not installed, another control period) is skipped, with the reason.
 
     :param settings: the experiment (its env and kwargs).
     :param policy_dir: the folder of the policies (one sub-folder each, with ``train.json``).

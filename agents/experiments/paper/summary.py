@@ -55,7 +55,7 @@ def summary_markdown(
         lines += [
             "Not run here: "
             + "; ".join(f"`{label}` ({why})" for label, why in sorted(skipped.items()))
-            + ". The residual runs need the `rl` extra (`pip install -e .[rl]`).",
+            + ".",
             "",
         ]
     lines += [
