@@ -256,3 +256,19 @@ def test_final_errors_take_each_runs_last_cycle(local) -> None:
     final = final_errors(load_results(out), "task_rms_mm_avg")
     expected = {r.spec.name: r.run["cycles"][-1]["rms_task_mm_avg"] for r in result.records}
     assert dict(zip(final["name"], final["task_rms_mm_avg"], strict=True)) == expected
+
+
+def test_a_sweep_from_the_command_line_alone(tmp_path, capsys) -> None:
+    from agents.experiments.commands.sweep import main
+
+    args = ["run", "--set", "agent=pd", "--set", "seeds=2", "--set", "env_kwargs.Tc=2.0"]
+    args += ["--grid", "options.kp=[150.0, 250.0]", "--out", str(tmp_path), "--workers", "1"]
+    assert main([*args, "--no-progress"]) == 0
+    assert "4 of 4 runs" in capsys.readouterr().out
+    frame = load_results(tmp_path)
+    assert sorted(frame["name"]) == sorted(
+        f"pd_kp={kp}_seed{s}" for kp in (150.0, 250.0) for s in (0, 1)
+    )
+    assert set(frame["opt.kp"]) == {150.0, 250.0} and set(frame["env.Tc"]) == {2.0}
+    by_kp = frame.groupby("opt.kp")["joint_rms_deg_avg"].mean()
+    assert by_kp[250.0] < by_kp[150.0]  # stiffer PD tracks better
