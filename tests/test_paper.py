@@ -222,6 +222,17 @@ def test_a_corrupt_record_is_named_and_rerun(tiny, tmp_path, capsys) -> None:
     assert (out / "table1.md").read_text() == table1
 
 
+@pytest.mark.slow
+def test_the_ray_backend_gives_the_same_tables(tiny, tmp_path) -> None:
+    pytest.importorskip("ray", reason="the ray backend needs the scale extra (ray)")
+    out = tmp_path / "ray"
+    reproduce(TINY, out, workers=2, backend="ray")
+    for name in (*SUMMARY_TABLES, "per_cycle"):
+        suffix = ".csv"
+        assert (out / f"{name}{suffix}").read_text() == (tiny[0] / f"{name}{suffix}").read_text()
+    assert json.loads((out / "run_info.json").read_text())["backend"] == "ray"
+
+
 def test_without_the_rl_extra_everything_runs(tmp_path) -> None:
     """Residual inference needs neither stable-baselines3 nor torch: with both absent, the
     reproduction still runs every run, the residual policies included."""
