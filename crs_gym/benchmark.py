@@ -85,10 +85,11 @@ class _EnvLoop:
         self.env.close()
 
 
-def _chunk_seconds(run: Callable[[int], None], chunk: int) -> float:
-    start = time.perf_counter()
+def _chunk_seconds(run: Callable[[int], None], chunk: int) -> tuple[float, float]:
+    """Wall-clock and CPU seconds of ``chunk`` steps of ``run``."""
+    start, cpu = time.perf_counter(), time.process_time()
     run(chunk)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
 def benchmark_env(
@@ -98,6 +99,10 @@ def benchmark_env(
     env_kwargs: Mapping[str, Any] | None = None,
 ) -> dict[str, float]:
     """Step rates (steps/s) of the env and of the raw loop, and their ratio.
+
+    ``ratio`` is by the wall clock; ``cpu_ratio`` by this process's CPU time, which a busy
+    shared machine disturbs less (waiting for a core does not count, though a loaded core's
+    caches still slow both loops).
 
     :param chunk: steps per timed chunk.
     :param chunks: chunks per loop, alternating between the two loops.
@@ -111,20 +116,21 @@ def benchmark_env(
     raw = _RawLoop(q0)
     env = _EnvLoop(env_id, raw.tau, dict(env_kwargs or {}))
     try:
+        # times[i] = (raw wall, raw cpu, env wall, env cpu) of chunk pair i
         times = np.array(
-            [
-                (_chunk_seconds(raw.run, chunk), _chunk_seconds(env.run, chunk))
-                for _ in range(chunks)
-            ]
-        )
+            [(*_chunk_seconds(raw.run, chunk), *_chunk_seconds(env.run, chunk))
+             for _ in range(chunks)]
+        )  # fmt: skip
     finally:
         env.close()
         raw.close()
-    raw_s, env_s = np.percentile(times, CHUNK_PERCENTILE, axis=0) / chunk
+    raw_s, raw_cpu, env_s, env_cpu = np.percentile(times, CHUNK_PERCENTILE, axis=0) / chunk
     return {
         "env_steps_per_s": 1.0 / env_s,
         "raw_steps_per_s": 1.0 / raw_s,
         "ratio": raw_s / env_s,
-        "ratio_median_chunk": float(np.median(times[:, 0] / times[:, 1])),
+        "ratio_median_chunk": float(np.median(times[:, 0] / times[:, 2])),
+        "cpu_ratio": raw_cpu / env_cpu,
+        "cpu_ratio_median_chunk": float(np.median(times[:, 1] / times[:, 3])),
         "steps_timed": chunk * chunks,
     }
