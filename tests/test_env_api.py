@@ -146,19 +146,26 @@ def test_returned_arrays_are_the_callers() -> None:
         obs = reference[k + 1][0].copy()
 
 
+def assert_pickled_copy_continues(env: A460Env, obs: np.ndarray, steps: int) -> tuple[dict, dict]:
+    """Step ``env`` and a pickled copy of it side by side under PD from ``obs``: the same
+    observations and rewards bit for bit; returns both last infos."""
+    clone = pickle.loads(pickle.dumps(env))
+    obs_clone = obs.copy()
+    for _ in range(steps):
+        obs, r, _, _, info = env.step(pd_volts(obs))
+        obs_clone, r_clone, _, _, info_clone = clone.step(pd_volts(obs_clone))
+        np.testing.assert_array_equal(obs, obs_clone)
+        assert r == r_clone
+    return info, info_clone
+
+
 def test_pickle_round_trip_continues_identically() -> None:
     env = gym.make(FIG8, payload_kg=0.2).unwrapped
     obs, _ = env.reset(seed=5)
     for _ in range(1000):  # the clone's encoder noise then runs past a block of draws
         obs, *_ = env.step(pd_volts(obs))
     env.set_payload(0.5)
-    clone = pickle.loads(pickle.dumps(env))
-    obs_clone = obs.copy()
-    for _ in range(250):
-        obs, r, _, _, info = env.step(pd_volts(obs))
-        obs_clone, r_clone, _, _, info_clone = clone.step(pd_volts(obs_clone))
-        np.testing.assert_array_equal(obs, obs_clone)
-        assert r == r_clone
+    info, info_clone = assert_pickled_copy_continues(env, obs, 250)
     assert info_clone["payload_kg"] == 0.5
     np.testing.assert_array_equal(info["q"], info_clone["q"])
 

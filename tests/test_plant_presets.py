@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import pickle
 import warnings
 
 import gymnasium as gym
@@ -14,6 +13,7 @@ from gymnasium.utils.env_checker import check_env
 from crs_gym.drivetrain import PARAMS
 from crs_gym.presets import PRESETS, load_plant, preset_path
 from tests.helpers import FIG8, pd_volts
+from tests.test_env_api import assert_pickled_copy_continues
 
 RES = 2 * np.pi / 400_000  # one encoder count at the joint (rad)
 
@@ -113,13 +113,7 @@ def test_paper_plant_is_deterministic_pickles_and_passes_the_checker() -> None:
     obs, _ = base.reset(seed=2)
     for _ in range(300):
         obs, *_ = base.step(pd_volts(obs))
-    clone = pickle.loads(pickle.dumps(base))
-    obs_clone = obs.copy()
-    for _ in range(300):
-        obs, r, _, _, info = base.step(pd_volts(obs))
-        obs_clone, r_clone, _, _, info_clone = clone.step(pd_volts(obs_clone))
-        np.testing.assert_array_equal(obs, obs_clone)
-        assert r == r_clone
+    info, info_clone = assert_pickled_copy_continues(base, obs, 300)
     np.testing.assert_array_equal(info["friction_torque"], info_clone["friction_torque"])
 
 
