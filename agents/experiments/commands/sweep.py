@@ -23,7 +23,7 @@ from pathlib import Path
 from agents.experiments.backends import BACKENDS, check_backend
 from agents.experiments.commands._common import make_parser, run_command
 from agents.experiments.runner import parse_options
-from agents.files import check_output_path
+from agents.files import atomic_write_json, atomic_write_text, check_output_path
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -94,6 +94,7 @@ def _fields(args: argparse.Namespace) -> tuple[dict, str]:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from agents.experiments.provenance import provenance
     from agents.experiments.store import export_csv
     from agents.experiments.sweep import run_sweep
     from agents.experiments.sweepfile import specs_from_fields
@@ -104,6 +105,7 @@ def _run(args: argparse.Namespace) -> int:
     check_backend(args.backend, args.workers, args.address)
     fields, source = _fields(args)
     specs = specs_from_fields(fields, source)
+    atomic_write_json(out / "provenance.json", provenance())
     result = run_sweep(
         specs,
         out,
@@ -144,10 +146,13 @@ def _plot(args: argparse.Namespace) -> int:
 
 def _bench(args: argparse.Namespace) -> int:
     from agents.experiments import sweep_bench
-    from agents.files import atomic_write_json, atomic_write_text
 
     out = check_output_path(args.out)
-    result = sweep_bench.benchmark(args.runs, args.rounds)
+    try:
+        result = sweep_bench.benchmark(args.runs, args.rounds)
+    except RuntimeError as err:
+        print(f"crs-gym sweep bench: {err}", file=sys.stderr)
+        return 1
     plan = sweep_bench.study_plan(
         result, args.study_runs, args.study_cycles, args.study_tc, args.cluster_cores
     )

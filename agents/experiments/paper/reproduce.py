@@ -93,6 +93,7 @@ def reproduce(
     if readme is not None:
         check_output_path(readme)
         check_readme(readme)
+    origin = provenance()  # before any output: writing results into a checkout dirties it
     residuals = residual_policies(settings)
     specs = plan(settings, residuals)
     store = importlib.util.find_spec("pyarrow") is not None
@@ -132,7 +133,7 @@ def reproduce(
             "terminations": {k: s.terminations for k, s in series.items() if s.terminations},
         },
     )
-    atomic_write_json(out / "provenance.json", provenance())
+    atomic_write_json(out / "provenance.json", origin)
     if readme is not None:
         prefix = out.resolve().relative_to(readme.resolve().parent).as_posix() + "/"
         update_readme(readme, summary_markdown(*args, image_prefix=prefix, **extra))
