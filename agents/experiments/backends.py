@@ -20,6 +20,8 @@ from typing import Any
 import agents
 
 BACKENDS = ("local", "ray")
+#: Ray's setting of its workers' scheduling priority (read by the raylet it starts).
+WORKER_NICENESS = "RAY_worker_niceness"
 Outcome = tuple[Hashable, Any, BaseException | None]
 
 
@@ -140,12 +142,16 @@ def start_ray(workers: int, address: str | None = None) -> bool:
     Ray is running in this process already; True when this call started it.
 
     Ray's workers get this checkout first on their ``PYTHONPATH``, so they run the driver's
-    code (each task checks it against the driver's code version).
+    code (each task checks it against the driver's code version). A local instance runs its
+    workers at normal priority (``RAY_worker_niceness=0`` unless set): Ray's default of 15
+    starves them on a machine shared with other programs, which the local pool does not.
     """
     import ray
 
     if ray.is_initialized():
         return False
+    if address is None:
+        os.environ.setdefault(WORKER_NICENESS, "0")
     path = os.pathsep.join(p for p in (_code_root(), os.environ.get("PYTHONPATH")) if p)
     options: dict[str, Any] = {
         "runtime_env": {"env_vars": {"PYTHONPATH": path}},
