@@ -163,7 +163,7 @@ def _update_output(Fd, nk, off, n, xn, yn, prm, ws, diag, kernel, upd_d, meta):
         ws[WS_DDJ2DMDM],
     )  # fmt: skip
     for k in range(nk):
-        w, dwdq, ddwdqdq = activation(Fd, k, off, n, xn, diag, kernel, q_max)
+        w, dwdq, ddwdqdq = activation(Fd, k, off, n, xn, diag, kernel, q_max, ytarget)
         if w > w_sec:
             if w > w_max:
                 ind_sec = ind_max
@@ -331,7 +331,7 @@ def _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
     sum_wyy = 0.0
     sum_conf = 0.0
     for k in range(nk):
-        w = activation(Fd, k, off, n, xn, diag, kernel, q_max)[0]
+        w = activation(Fd, k, off, n, xn, diag, kernel, q_max, xu)[0]
         if w <= cutoff or Fd[k, off[TRUST]] == 0.0:
             continue
         nr = int(Fd[k, off[N_REG]])
@@ -418,10 +418,12 @@ def max_weights(F, ints, reals, x, ws, out):
     diag = prm[PRM_DIAG_ONLY] != 0.0
     kernel = int(prm[PRM_KERNEL])
     q_max = q_limit(prm[PRM_W_GEN])  # only compared with w_gen
+    dxs = ws[WS_DX]
     for d in range(out.shape[0]):
         wm = 0.0
+        Fd = F[d]
         for k in range(counts[0, d]):
-            wm = max(wm, activation(F[d], k, off, n, xn, diag, kernel, q_max)[0])
+            wm = max(wm, activation(Fd, k, off, n, xn, diag, kernel, q_max, dxs)[0])
         out[d] = wm
 
 

@@ -82,11 +82,12 @@ N_WS = 15
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def activation(F, k, off, n, xn, diag, kernel, q_max):
+def activation(F, k, off, n, xn, diag, kernel, q_max, dxs):
     """Kernel weight (10) ``w`` of ``xn`` and ``dw/dq``, ``d2w/dq2`` in ``q = dx' D dx``.
 
     Weights the caller would discard anyway (``q > q_max``, see :func:`q_limit`) are returned
-    as exact zeros without evaluating the exponential."""
+    as exact zeros without evaluating the exponential. ``dxs`` is scratch of length ``n``
+    (``dx = xn - c``, computed once for a full metric)."""
     oc = off[C]
     od = off[D]
     q = 0.0
@@ -95,11 +96,13 @@ def activation(F, k, off, n, xn, diag, kernel, q_max):
             dxi = xn[i] - F[k, oc + i]
             q += dxi * dxi * F[k, od + i]
     else:
+        for j in range(n):
+            dxs[j] = xn[j] - F[k, oc + j]
         for i in range(n):
             acc = 0.0
             for j in range(n):
-                acc += F[k, od + i * n + j] * (xn[j] - F[k, oc + j])
-            q += (xn[i] - F[k, oc + i]) * acc
+                acc += F[k, od + i * n + j] * dxs[j]
+            q += dxs[i] * acc
     if q > q_max:
         return 0.0, 0.0, 0.0
     if kernel == KERNEL_GAUSSIAN:
@@ -265,7 +268,7 @@ def _dist_derivatives(
             for i in range(a, n):
                 m_ai = F[k, om + a * n + i]
                 dq += dx[i] * m_ai
-                sum_aux += F[k, od + i * n + m] * m_ai
+                sum_aux += F[k, od + m * n + i] * m_ai  # D[i, m] (D is symmetric)
                 sum_aux1 += (2.0 if i == m else 1.0) * m_ai * m_ai
             dq *= 2.0 * dx[m]
             ij = a * n + m
