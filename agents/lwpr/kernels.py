@@ -1,7 +1,9 @@
 """Model-level numba kernels: one update or prediction over all outputs and RFs.
 
 State arrays (owned by :class:`agents.lwpr.model.LWPR`), bundled so that a call passes few
-arguments (numba's dispatch cost grows with their number):
+arguments (numba's dispatch cost grows with their number). The entry points (:func:`update`,
+:func:`predict`, :func:`max_weights`) first re-wrap them with :func:`unowned`, so that the
+per-RF code makes no reference-counting traffic:
 
 - ``F``: ``(n_out, capacity, stride)`` packed RF rows (:mod:`agents.lwpr.layout`);
 - ``ints`` (int64): the field offsets of a row (``N_OFF`` entries), then ``counts``, the
@@ -18,7 +20,10 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+import numpy as np
+from numba import carray, njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from agents.lwpr.layout import FIELDS
 from agents.lwpr.rf import (
@@ -92,6 +97,30 @@ N_OFF = len(FIELDS) + 1
 #: state below 1e81 (measured), far from float overflow (~1.8e308), while 1e160 or 1e300
 #: overflow at once.
 INPUT_LIMIT = 1e20
+
+
+@intrinsic
+def _void_pointer(typingctx, address):
+    """The integer ``address`` as a ``void *`` (for :func:`unowned`)."""
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], cgutils.voidptr_t)
+
+    return types.voidptr(address), codegen
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def unowned(a):
+    """``a`` (float64) as an array without a memory-manager record: numba then has no
+    reference count to update for it or its views (each update is an atomic operation, and
+    the per-RF functions would make dozens). The caller keeps ``a`` alive during the call."""
+    return carray(_void_pointer(a.ctypes.data), a.shape, np.float64)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def unowned_int(a):
+    """:func:`unowned` of an int64 array."""
+    return carray(_void_pointer(a.ctypes.data), a.shape, np.int64)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -229,7 +258,7 @@ def _update_specialised(Fd, nk, off, n, xn, yn, prm, ws):
 
 
 @njit(cache=True, error_model="numpy")
-def update(F, ints, reals, x, y, ws, yp_out):
+def update(F_, ints_, reals_, x, y, ws_, yp_out):
     """One training point (x, y) for all outputs: RF updates, creation and pruning.
 
     Checks x and y before changing anything and returns ``ERR_X``/``ERR_Y`` if one is not
@@ -238,6 +267,7 @@ def update(F, ints, reals, x, y, ws, yp_out):
     output.
     """
     n = x.shape[0]
+    F, ints, reals, ws = unowned(F_), unowned_int(ints_), unowned(reals_), unowned(ws_)
     off, counts, prm, norm_in, norm_out, stats = unbundle(ints, reals, n, y.shape[0])
     if not in_range(x, norm_in):
         return ERR_X
@@ -381,13 +411,14 @@ def _predict_specialised(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws
 
 
 @njit(cache=True, error_model="numpy")
-def predict(F, ints, reals, x, with_conf, ws, out):
+def predict(F_, ints_, reals_, x, with_conf, ws_, out):
     """Prediction of all outputs at ``x`` into ``out[0]``, confidence into ``out[1]``;
     returns ``ERR_X`` if x is not finite, else 0."""
     n = x.shape[0]
     if not all_finite(x):
         return ERR_X
     n_out = out.shape[1]
+    F, ints, reals, ws = unowned(F_), unowned_int(ints_), unowned(reals_), unowned(ws_)
     off, counts, prm, norm_in, norm_out, _ = unbundle(ints, reals, n, n_out)
     cutoff = prm[PRM_CUTOFF]
     xn = _normalised(x, norm_in, ws)
@@ -410,9 +441,10 @@ def predict_many(F, ints, reals, X, with_conf, ws, out):
 
 
 @njit(cache=True, error_model="numpy")
-def max_weights(F, ints, reals, x, ws, out):
+def max_weights(F_, ints_, reals_, x, ws_, out):
     """Largest activation (10) of each output's RFs at ``x``."""
     n = x.shape[0]
+    F, ints, reals, ws = unowned(F_), unowned_int(ints_), unowned(reals_), unowned(ws_)
     off, counts, prm, norm_in, _, _ = unbundle(ints, reals, n, out.shape[0])
     xn = _normalised(x, norm_in, ws)
     diag = prm[PRM_DIAG_ONLY] != 0.0
