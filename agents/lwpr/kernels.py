@@ -342,8 +342,9 @@ def update_many(F, ints, reals, X, Y, ws, YP, start):
     into ``YP``. Stops after the first row that leaves an output without a spare RF slot (or
     is refused, which the caller has ruled out) and returns the index of the next row."""
     cap = F.shape[1]
+    Xu, Yu, YPu = unowned(X), unowned(Y), unowned(YP)  # rows without reference counting
     for t in range(start, X.shape[0]):
-        r = update(F, ints, reals, X[t], Y[t], ws, YP[t])
+        r = update(F, ints, reals, Xu[t], Yu[t], ws, YPu[t])
         if r < 0 or r >= cap:
             return t + 1
     return X.shape[0]
@@ -436,8 +437,9 @@ def predict(F_, ints_, reals_, x, with_conf, ws_, out):
 @njit(cache=True, error_model="numpy")
 def predict_many(F, ints, reals, X, with_conf, ws, out):
     """Row-wise :func:`predict` of ``X`` into ``out[t]`` (shape ``(N, 2, n_out)``)."""
+    Xu, outu = unowned(X), unowned(out)  # rows without reference counting
     for t in range(X.shape[0]):
-        predict(F, ints, reals, X[t], with_conf, ws, out[t])
+        predict(F, ints, reals, Xu[t], with_conf, ws, outu[t])
 
 
 @njit(cache=True, error_model="numpy")
