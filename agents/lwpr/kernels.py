@@ -1,7 +1,9 @@
 """Model-level numba kernels: one update or prediction over all outputs and RFs.
 
 State arrays (owned by :class:`agents.lwpr.model.LWPR`), bundled so that a call passes few
-arguments (numba's dispatch cost grows with their number):
+arguments (numba's dispatch cost grows with their number). The entry points (:func:`update`,
+:func:`predict`, :func:`max_weights`) first re-wrap them with :func:`unowned`, so that the
+per-RF code makes no reference-counting traffic:
 
 - ``F``: ``(n_out, capacity, stride)`` packed RF rows (:mod:`agents.lwpr.layout`);
 - ``ints`` (int64): the field offsets of a row (``N_OFF`` entries), then ``counts``, the
@@ -18,7 +20,10 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+import numpy as np
+from numba import carray, njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from agents.lwpr.layout import FIELDS
 from agents.lwpr.rf import (
@@ -94,6 +99,30 @@ N_OFF = len(FIELDS) + 1
 INPUT_LIMIT = 1e20
 
 
+@intrinsic
+def _void_pointer(typingctx, address):
+    """The integer ``address`` as a ``void *`` (for :func:`unowned`)."""
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], cgutils.voidptr_t)
+
+    return types.voidptr(address), codegen
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def unowned(a):
+    """``a`` (float64) as an array without a memory-manager record: numba then has no
+    reference count to update for it or its views (each update is an atomic operation, and
+    the per-RF functions would make dozens). The caller keeps ``a`` alive during the call."""
+    return carray(_void_pointer(a.ctypes.data), a.shape, np.float64)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def unowned_int(a):
+    """:func:`unowned` of an int64 array."""
+    return carray(_void_pointer(a.ctypes.data), a.shape, np.int64)
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def unbundle(ints, reals, n, n_out):
     """Views ``off, counts, prm, norm_in, norm_out, stats`` of the bundled state."""
@@ -163,7 +192,7 @@ def _update_output(Fd, nk, off, n, xn, yn, prm, ws, diag, kernel, upd_d, meta):
         ws[WS_DDJ2DMDM],
     )  # fmt: skip
     for k in range(nk):
-        w, dwdq, ddwdqdq = activation(Fd, k, off, n, xn, diag, kernel, q_max)
+        w, dwdq, ddwdqdq = activation(Fd, k, off, n, xn, diag, kernel, q_max, ytarget)
         if w > w_sec:
             if w > w_max:
                 ind_sec = ind_max
@@ -229,7 +258,7 @@ def _update_specialised(Fd, nk, off, n, xn, yn, prm, ws):
 
 
 @njit(cache=True, error_model="numpy")
-def update(F, ints, reals, x, y, ws, yp_out):
+def update(F_, ints_, reals_, x, y, ws_, yp_out):
     """One training point (x, y) for all outputs: RF updates, creation and pruning.
 
     Checks x and y before changing anything and returns ``ERR_X``/``ERR_Y`` if one is not
@@ -238,6 +267,7 @@ def update(F, ints, reals, x, y, ws, yp_out):
     output.
     """
     n = x.shape[0]
+    F, ints, reals, ws = unowned(F_), unowned_int(ints_), unowned(reals_), unowned(ws_)
     off, counts, prm, norm_in, norm_out, stats = unbundle(ints, reals, n, y.shape[0])
     if not in_range(x, norm_in):
         return ERR_X
@@ -312,8 +342,9 @@ def update_many(F, ints, reals, X, Y, ws, YP, start):
     into ``YP``. Stops after the first row that leaves an output without a spare RF slot (or
     is refused, which the caller has ruled out) and returns the index of the next row."""
     cap = F.shape[1]
+    Xu, Yu, YPu = unowned(X), unowned(Y), unowned(YP)  # rows without reference counting
     for t in range(start, X.shape[0]):
-        r = update(F, ints, reals, X[t], Y[t], ws, YP[t])
+        r = update(F, ints, reals, Xu[t], Yu[t], ws, YPu[t])
         if r < 0 or r >= cap:
             return t + 1
     return X.shape[0]
@@ -331,7 +362,7 @@ def _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
     sum_wyy = 0.0
     sum_conf = 0.0
     for k in range(nk):
-        w = activation(Fd, k, off, n, xn, diag, kernel, q_max)[0]
+        w = activation(Fd, k, off, n, xn, diag, kernel, q_max, xu)[0]
         if w <= cutoff or Fd[k, off[TRUST]] == 0.0:
             continue
         nr = int(Fd[k, off[N_REG]])
@@ -381,13 +412,14 @@ def _predict_specialised(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws
 
 
 @njit(cache=True, error_model="numpy")
-def predict(F, ints, reals, x, with_conf, ws, out):
+def predict(F_, ints_, reals_, x, with_conf, ws_, out):
     """Prediction of all outputs at ``x`` into ``out[0]``, confidence into ``out[1]``;
     returns ``ERR_X`` if x is not finite, else 0."""
     n = x.shape[0]
     if not all_finite(x):
         return ERR_X
     n_out = out.shape[1]
+    F, ints, reals, ws = unowned(F_), unowned_int(ints_), unowned(reals_), unowned(ws_)
     off, counts, prm, norm_in, norm_out, _ = unbundle(ints, reals, n, n_out)
     cutoff = prm[PRM_CUTOFF]
     xn = _normalised(x, norm_in, ws)
@@ -405,23 +437,27 @@ def predict(F, ints, reals, x, with_conf, ws, out):
 @njit(cache=True, error_model="numpy")
 def predict_many(F, ints, reals, X, with_conf, ws, out):
     """Row-wise :func:`predict` of ``X`` into ``out[t]`` (shape ``(N, 2, n_out)``)."""
+    Xu, outu = unowned(X), unowned(out)  # rows without reference counting
     for t in range(X.shape[0]):
-        predict(F, ints, reals, X[t], with_conf, ws, out[t])
+        predict(F, ints, reals, Xu[t], with_conf, ws, outu[t])
 
 
 @njit(cache=True, error_model="numpy")
-def max_weights(F, ints, reals, x, ws, out):
+def max_weights(F_, ints_, reals_, x, ws_, out):
     """Largest activation (10) of each output's RFs at ``x``."""
     n = x.shape[0]
+    F, ints, reals, ws = unowned(F_), unowned_int(ints_), unowned(reals_), unowned(ws_)
     off, counts, prm, norm_in, _, _ = unbundle(ints, reals, n, out.shape[0])
     xn = _normalised(x, norm_in, ws)
     diag = prm[PRM_DIAG_ONLY] != 0.0
     kernel = int(prm[PRM_KERNEL])
     q_max = q_limit(prm[PRM_W_GEN])  # only compared with w_gen
+    dxs = ws[WS_DX]
     for d in range(out.shape[0]):
         wm = 0.0
+        Fd = F[d]
         for k in range(counts[0, d]):
-            wm = max(wm, activation(F[d], k, off, n, xn, diag, kernel, q_max)[0])
+            wm = max(wm, activation(Fd, k, off, n, xn, diag, kernel, q_max, dxs)[0])
         out[d] = wm
 
 
