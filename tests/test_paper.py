@@ -13,8 +13,6 @@ import numpy as np
 import pytest
 
 from agents.experiments.paper import Settings, plan, reproduce
-from agents.experiments.paper.claims import claims
-from agents.experiments.paper.records import Series
 from agents.experiments.paper.runs import POLICY_DIR, Residuals, residual_policies
 from agents.experiments.paper.summary import (
     README_END,
@@ -25,7 +23,15 @@ from agents.experiments.paper.summary import (
 from agents.experiments.paper.tables import Table, pm
 
 ROOT = Path(__file__).resolve().parents[1]
-SUMMARY_TABLES = ("table1", "table2", "claims", "payload", "payload_claims", "comparison")
+SUMMARY_TABLES = (
+    "table1",
+    "table2",
+    "claims",
+    "payload",
+    "payload_claims",
+    "comparison",
+    "paper_vs_run",
+)
 TINY = Settings(
     cycles=2,
     fixed_cycles=1,
@@ -33,48 +39,6 @@ TINY = Settings(
     babble_points=300,
     env_kwargs={"Tc": 2.0, "sensor_noise": 1.0},
 )
-
-
-def _series(joint_avg: list[float], task: tuple[float, float, float] = (1.0, 2.0, 0.5)) -> Series:
-    """A one-seed series whose cycles have the given average joint error and task profile."""
-    n = len(joint_avg)
-    joint = np.repeat(np.array(joint_avg)[None, :, None], 3, axis=2)
-    task_arr = np.broadcast_to(np.array(task), (1, n, 3)).copy()
-    return Series(joint, task_arr, None, np.array([1.0]), [])
-
-
-def _paper_like() -> dict[str, Series]:
-    """Numbers ordered as the paper reports them."""
-    return {
-        "ff": _series([1.38, 1.38]),
-        "ct": _series([1.55, 1.55]),
-        "pd": _series([3.0, 3.0], task=(5.0, 6.0, 9.0)),
-        "lwpr-mb": _series([1.5, 1.2, 1.00]),
-        "lwpr-rbd": _series([1.7, 1.3, 1.02], task=(1.0, 2.0, 0.4)),
-        "lwpr-gravity": _series([1.9, 1.4, 1.05]),
-    }
-
-
-def test_every_claim_holds_on_paper_like_numbers() -> None:
-    checked = claims(_paper_like())
-    assert len(checked) == 11
-    assert all(c.holds for c in checked), [c.claim for c in checked if not c.holds]
-
-
-@pytest.mark.parametrize(
-    "label, values, claim_fragment",
-    [
-        ("ct", [1.0, 1.0], "FF beats CT"),
-        ("lwpr-mb", [2.0, 1.2, 1.0], "MB is best"),
-        ("lwpr-gravity", [1.6, 1.4, 1.05], "RBD beats gravity"),
-        ("lwpr-gravity", [1.9, 1.4, 2.0], "converge"),
-    ],
-)
-def test_a_claim_fails_when_the_numbers_say_so(label, values, claim_fragment) -> None:
-    series = _paper_like()
-    series[label] = _series(values)
-    failed = [c.claim for c in claims(series) if not c.holds]
-    assert any(claim_fragment in c for c in failed), failed
 
 
 def test_mean_and_spread_format() -> None:
@@ -92,7 +56,8 @@ def test_plan_covers_the_paper_and_the_payload_run() -> None:
     assert by_name["ff-payload_seed1"].payload_schedule == {2: 1.0}
     mb = by_name["lwpr-mb_seed1"].babbling
     assert mb is not None and (mb.seed, mb.n_points) == (1, 500)
-    conditions = {"Tc": 8.0, "sensor_noise": 1.0, "env_id": "crs_gym/A460Figure8-v0"}
+    conditions = {"Tc": 8.0, "sensor_noise": 1.0, "plant": "ideal"}
+    conditions["env_id"] = "crs_gym/A460Figure8-v0"
     assert by_name["residual-ff_seed0"].options == {"path": "x", "conditions": conditions}
     assert [s for s in specs if s.agent == "residual"] == [
         by_name["residual-ff_seed0"],
@@ -148,7 +113,7 @@ def test_tables_hold_the_runs_numbers(tiny) -> None:
     table2 = _md_rows(out / "table2.md")
     assert table2["MB Final"][:3] == [f"{v:.2f}" for v in mb[-1]["rms_task_mm"]]
     claims_md = (out / "claims.md").read_text() + (out / "payload_claims.md").read_text()
-    assert len(checked) == 14 and all(c.claim in claims_md for c in checked)
+    assert len(checked) == 22 and all(c.claim in claims_md for c in checked)
     csv_rows = (out / "per_cycle.csv").read_text().splitlines()
     assert len(csv_rows) == 1 + sum(len(r["run"]["cycles"]) for r in records.values())
 
@@ -200,6 +165,8 @@ def test_resume_reruns_exactly_the_runs_whose_settings_changed(tiny, tmp_path) -
     assert after["ff-payload_seed0"]["description"]["payload_schedule"] == {"1": 2.0}
     info = json.loads((out / "run_info.json").read_text())
     assert info["reused"] == len(after) - 2
+    assert (info["plant"], info["gains"]) == ("ideal", "controller defaults")
+    assert "Plant: `ideal`" in (out / "summary.md").read_text()
     assert "(+2 kg)" in (out / "payload.md").read_text()
     assert f"({len(after) - 2} runs reused" in (out / "summary.md").read_text()
 

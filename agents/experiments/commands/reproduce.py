@@ -38,6 +38,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--babble-points", type=int, help="motor-babbling points (full: 50,000)")
     p.add_argument("--payload-kg", type=float, default=1.0, help="robustness payload (kg)")
     p.add_argument("--Tc", type=float, default=8.0, help="figure-8 period (s)")
+    p.add_argument(
+        "--plant",
+        default="ideal",
+        help="plant of every run: ideal, paper or a plant .json (default ideal)",
+    )
+    p.add_argument("--kp", type=float, help="PD/FF/CT/LWPR-FF position gain (V/rad)")
+    p.add_argument("--kd", type=float, help="PD/FF/CT/LWPR-FF velocity gain (V s/rad)")
+    p.add_argument(
+        "--default-gains",
+        action="store_true",
+        help="keep the controllers' default gains even if the plant file has fitted ones",
+    )
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes")
     p.add_argument("--backend", choices=BACKENDS, default="local", help="where the runs execute")
     p.add_argument("--address", help="a running Ray cluster (auto or HOST:PORT), --backend ray")
@@ -49,6 +61,17 @@ def build_parser() -> argparse.ArgumentParser:
         help="reuse the runs saved in OUT whose whole description matches; rerun the others",
     )
     return p
+
+
+def _gains(args: argparse.Namespace) -> dict[str, float] | None:
+    """``--kp``/``--kd`` when given (both), else the gains fitted with the plant file."""
+    from agents.experiments.paper.runs import plant_gains
+
+    if (args.kp is None) != (args.kd is None):
+        raise ValueError("give both --kp and --kd, or neither")
+    if args.kp is not None:
+        return {"kp": args.kp, "kd": args.kd}
+    return None if args.default_gains else plant_gains(args.plant)
 
 
 def _handle(args: argparse.Namespace, argv: Sequence[str]) -> int:
@@ -72,6 +95,8 @@ def _handle(args: argparse.Namespace, argv: Sequence[str]) -> int:
         babble_points=size["babble_points"],
         payload_kg=args.payload_kg,
         env_kwargs={"Tc": args.Tc, "sensor_noise": 1.0},
+        plant=args.plant,
+        gains=_gains(args),
     )
     command = ("crs-gym reproduce " + shlex.join(argv)).strip()
     try:

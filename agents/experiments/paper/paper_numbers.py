@@ -33,3 +33,9 @@ def table2_final_spread() -> float:
     """Spread of Table 2's final average errors over their mean (0.05: "all converge")."""
     finals = [TABLE2[(init, "last")][3] for init in ("rbd", "gravity", "mb")]
     return (max(finals) - min(finals)) / (sum(finals) / len(finals))
+
+
+def table2_gain(init: str) -> float:
+    """Table 2's learning gain of ``init`` (``rbd``, ``gravity``, ``mb``): final over initial
+    average task error, 0.75 / 0.72 / 0.86 for RBD / gravity / MB."""
+    return TABLE2[(init, "last")][3] / TABLE2[(init, "first")][3]

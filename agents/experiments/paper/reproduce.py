@@ -44,6 +44,7 @@ def _tables(
         "payload": tables.payload_table(series, settings.payload_cycle, settings.payload_kg),
         "payload_claims": tables.claims_table(payload_checked),
         "comparison": tables.comparison_table(series, training),
+        "paper_vs_run": tables.paper_vs_run(series),
     }
     return out, checked + payload_checked
 
@@ -123,6 +124,8 @@ def reproduce(
         out / "run_info.json",
         {
             "settings": asdict(settings),
+            "plant": settings.plant,
+            "gains": settings.gains or "controller defaults",
             "wall_time_s": wall,
             "command": command,
             "backend": backend,

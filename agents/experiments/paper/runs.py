@@ -10,6 +10,7 @@ reported with the reason.
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,6 +21,7 @@ from agents.experiments.paper import paper_numbers as paper
 from agents.experiments.paper.claims import INITS
 from agents.experiments.runner import DEFAULT_ENV_ID, build_agent
 from agents.experiments.runspec import BabblingSpec, RunSpec
+from crs_gym.presets import load_plant
 
 #: Where shipped residual policies live; used when present and loadable.
 POLICY_DIR = Path(__file__).resolve().parents[2] / "policies"
@@ -38,6 +40,10 @@ class Settings:
         ``cycles // 2``.
     :param env_id: the task.
     :param env_kwargs: ``gym.make`` arguments of every run (``Tc``, ``sensor_noise``, ...).
+    :param plant: the plant of every run: a preset (``ideal``, ``paper``) or a plant JSON file,
+        passed as the env's ``plant`` argument.
+    :param gains: ``{"kp": ..., "kd": ...}`` given to PD, FF, CT and LWPR-FF as their gain
+        options; None keeps each controller's default gains.
     """
 
     cycles: int = paper.LEARNING_CYCLES
@@ -49,6 +55,8 @@ class Settings:
     env_kwargs: dict[str, Any] = field(
         default_factory=lambda: {"Tc": paper.TC_S, "sensor_noise": 1.0}
     )
+    plant: str = "ideal"
+    gains: dict[str, float] | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.cycles, int) and self.cycles >= 2):
@@ -61,11 +69,46 @@ class Settings:
             raise ValueError(f"babble_points={self.babble_points!r} must be an int >= 100")
         if not (np.isfinite(self.payload_kg) and self.payload_kg > 0):
             raise ValueError(f"payload_kg={self.payload_kg!r} must be > 0")
+        if "plant" in self.env_kwargs:
+            raise ValueError("env_kwargs must not name the plant: use the plant setting")
+        if self.gains is not None and set(self.gains) != {"kp", "kd"}:
+            raise ValueError(f"gains={self.gains!r} must name exactly kp and kd")
+        load_plant(self.plant)  # an unknown preset or a missing file fails here, before any run
+
+    @property
+    def run_env_kwargs(self) -> dict[str, Any]:
+        """Every run's ``gym.make`` arguments: ``env_kwargs`` and the plant."""
+        return {**self.env_kwargs, "plant": self.plant}
 
     @property
     def payload_cycle(self) -> int:
         """The cycle at whose start the payload is added."""
         return self.cycles // 2
+
+
+#: A gain row of a calibration report: ``| kp | 192.5 | ...``.
+_GAIN_ROW = re.compile(r"^\|\s*(kp|kd)\s*\|\s*([0-9.eE+-]+)\s*\|", re.MULTILINE)
+
+
+def plant_gains(plant: str) -> dict[str, float] | None:
+    """The PD gains fitted with a plant file, or None (a preset, or a file without them).
+
+    Looked for in the file's ``gains`` entry (``{"kp": ..., "kd": ...}``), else in the
+    calibration report written beside it (``report.md``, rows ``| kp | value |``).
+
+    :param plant: a preset name or a plant JSON file.
+    """
+    path = Path(plant)
+    if not plant.endswith(".json") or not path.is_file():
+        return None
+    entry = json.loads(path.read_text()).get("gains")
+    if isinstance(entry, dict) and {"kp", "kd"} <= set(entry):
+        return {"kp": float(entry["kp"]), "kd": float(entry["kd"])}
+    report = path.with_name("report.md")
+    if not report.is_file():
+        return None
+    found = {k: float(v) for k, v in _GAIN_ROW.findall(report.read_text())}
+    return found if set(found) == {"kp", "kd"} else None
 
 
 @dataclass
@@ -101,7 +144,7 @@ def residual_policies(settings: Settings, policy_dir: Path = POLICY_DIR) -> Resi
             continue
         label = path.name.replace("_", "-")
         try:
-            build_agent("residual", settings.env_id, settings.env_kwargs, path=str(path))
+            build_agent("residual", settings.env_id, settings.run_env_kwargs, path=str(path))
         except (ImportError, ValueError, OSError) as err:
             found.skipped[label] = f"{type(err).__name__}: {err}"
         else:
@@ -118,7 +161,8 @@ def plan(settings: Settings, residuals: Residuals | None = None) -> list[RunSpec
     halfway (the robustness experiment), and the residual policies in ``residuals``.
     """
     first, last = 0, settings.cycles - 1
-    env = {"env_id": settings.env_id, "env_kwargs": dict(settings.env_kwargs)}
+    env = {"env_id": settings.env_id, "env_kwargs": settings.run_env_kwargs}
+    gains = dict(settings.gains or {})
     specs: list[RunSpec] = []
     for seed in settings.seeds:
         traced = seed == settings.seeds[0]
@@ -128,7 +172,7 @@ def plan(settings: Settings, residuals: Residuals | None = None) -> list[RunSpec
                 RunSpec(
                     name,
                     name,
-                    {},
+                    dict(gains),
                     **env,
                     seed=seed,
                     cycles=settings.fixed_cycles,
@@ -141,7 +185,7 @@ def plan(settings: Settings, residuals: Residuals | None = None) -> list[RunSpec
                 RunSpec(
                     f"lwpr-{init}",
                     "lwpr-ff",
-                    {"init": init},
+                    {"init": init, **gains},
                     **env,
                     seed=seed,
                     cycles=settings.cycles,
@@ -151,8 +195,8 @@ def plan(settings: Settings, residuals: Residuals | None = None) -> list[RunSpec
             )
         schedule = {settings.payload_cycle: settings.payload_kg}
         for label, agent, options in (
-            ("ff-payload", "ff", {}),
-            ("lwpr-rbd-payload", "lwpr-ff", {"init": "rbd"}),
+            ("ff-payload", "ff", dict(gains)),
+            ("lwpr-rbd-payload", "lwpr-ff", {"init": "rbd", **gains}),
         ):
             specs.append(
                 RunSpec(

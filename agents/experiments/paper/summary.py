@@ -27,7 +27,8 @@ def summary_markdown(
     """The paper's tables and figures side by side with this run's.
 
     :param settings: the experiment.
-    :param tables: by name: ``table1, table2, claims, payload, payload_claims, comparison``.
+    :param tables: by name: ``table1, table2, claims, payload, payload_claims, comparison,
+        paper_vs_run``.
     :param figure_files: by name: ``fig1, fig2, fig3, payload``.
     :param wall_time_s: the reproduction's duration (s).
     :param command: the command line that made it.
@@ -50,7 +51,14 @@ def summary_markdown(
         f"{wall_time_s / 60:.1f} min on {machine_text()}"
         + (f" ({reused} runs reused from an earlier invocation)." if reused else ".")
     )
-    lines = [intro, ""]
+    gains = settings.gains
+    plant = f"Plant: `{settings.plant}`; controller gains: " + (
+        f"kp = {gains['kp']:g} V/rad, kd = {gains['kd']:g} V s/rad given to PD, FF, CT "
+        "and LWPR-FF as options."
+        if gains
+        else "each controller's defaults."
+    )
+    lines = [intro, "", plant, ""]
     if skipped:
         lines += [
             "Not run here: "
@@ -73,7 +81,10 @@ def summary_markdown(
         "",
         img("fig3", "Fig. 3: PD vs LWPR-FF"),
         "",
-        "### The paper's claims, checked",
+        "### This run vs the paper (relative difference)",
+        "",
+        tables["paper_vs_run"].markdown(),
+        "### The paper's claims, checked (margin > 0: holds; criteria fixed before the runs)",
         "",
         tables["claims"].markdown(),
         f"### Beyond the paper: a {settings.payload_kg:g} kg payload from cycle "

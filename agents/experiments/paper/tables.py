@@ -86,12 +86,47 @@ def table2(series: dict[str, Series]) -> Table:
     return Table(["RMS error (mm)", "x", "y", "z", "avg", "paper (x / y / z / avg)"], rows)
 
 
+def _margin(c: Claim) -> str:
+    return f"{c.margin:+.3f}" + ("" if c.unit == "ratio" else f" {c.unit}")
+
+
 def claims_table(items: list[Claim]) -> Table:
-    """Claim / paper / this run / holds?"""
+    """Claim / paper / this run / criterion / holds? / margin (positive: holds)."""
     return Table(
-        ["claim", "paper", "this run", "holds?"],
-        [[c.claim, c.paper, c.measured, "yes" if c.holds else "**no**"] for c in items],
+        ["claim", "paper", "this run", "criterion", "holds?", "margin"],
+        [
+            [c.claim, c.paper, c.measured, c.criterion, "yes" if c.holds else "**no**", _margin(c)]
+            for c in items
+        ],
     )
+
+
+def _versus(run: float, ref: float) -> str:
+    return f"{run:.2f} vs {ref:.2f} ({(run - ref) / ref:+.0%})"
+
+
+def paper_vs_run(series: dict[str, Series]) -> Table:
+    """This run against the paper, seed means: each cell ``run vs paper (relative
+    difference)``; Table 1 per joint (deg), Table 2 per axis (mm)."""
+    rows = []
+    for label in ("ff", "ct"):
+        run = series[label].joint.mean(axis=(0, 1))
+        run = [*run, run.mean()]
+        rows.append(
+            [f"Table 1 {label.upper()} (deg)"]
+            + [_versus(r, p) for r, p in zip(run, paper.TABLE1[label], strict=True)]
+        )
+    for init in ("rbd", "gravity", "mb"):
+        for when, c in (("first", 0), ("last", -1)):
+            run = series[f"lwpr-{init}"].task[:, c, :].mean(axis=0)
+            run = [*run, run.mean()]
+            name = f"Table 2 {INIT_NAMES[init]} {'Initial' if when == 'first' else 'Final'} (mm)"
+            rows.append(
+                [name]
+                + [_versus(r, p) for r, p in zip(run, paper.TABLE2[(init, when)], strict=True)]
+            )
+    header = ["this run vs paper", "joint 1 / x", "joint 2 / y", "joint 3 / z", "avg"]
+    return Table(header, rows)
 
 
 def payload_table(series: dict[str, Series], payload_cycle: int, payload_kg: float) -> Table:
