@@ -15,18 +15,8 @@ from agents.experiments.paper import paper_numbers as paper
 from agents.experiments.paper.claims import INITS, Claim, claims, payload_claims
 from agents.experiments.paper.records import Series
 from agents.experiments.paper.runs import Residuals, Settings, plan, plant_gains
-from agents.experiments.paper.summary import summary_markdown
+from agents.experiments.paper.summary import TABLE_NAMES, summary_markdown
 from agents.experiments.paper.tables import claims_table, paper_vs_run
-
-SUMMARY_TABLES = (
-    "table1",
-    "table2",
-    "claims",
-    "payload",
-    "payload_claims",
-    "comparison",
-    "paper_vs_run",
-)
 
 #: First-cycle joint errors (deg) of the initialisations, ordered as Fig. 2 and Sec. 5.3 say.
 FIRST_JOINT = {"mb": (1.9, 1.0, 1.7), "rbd": (2.0, 1.1, 1.8), "gravity": (2.2, 1.2, 2.0)}
@@ -229,7 +219,7 @@ def test_fitted_gains_come_from_the_plant_file_or_its_report(tmp_path) -> None:
 
 
 def test_the_summary_says_which_plant_and_gains(tmp_path) -> None:
-    tables = {n: claims_table([]) for n in SUMMARY_TABLES}
+    tables = {n: claims_table([]) for n in TABLE_NAMES}
     figs = {name: Path(f"{name}.png") for name in ("fig1", "fig2", "fig3", "payload")}
     fitted = Settings(plant="paper", gains={"kp": 192.5, "kd": 9.995})
     text = summary_markdown(fitted, tables, figs, 60.0, "cmd")

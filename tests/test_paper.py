@@ -17,21 +17,13 @@ from agents.experiments.paper.runs import POLICY_DIR, Residuals, residual_polici
 from agents.experiments.paper.summary import (
     README_END,
     README_START,
+    TABLE_NAMES,
     summary_markdown,
     update_readme,
 )
 from agents.experiments.paper.tables import Table, pm
 
 ROOT = Path(__file__).resolve().parents[1]
-SUMMARY_TABLES = (
-    "table1",
-    "table2",
-    "claims",
-    "payload",
-    "payload_claims",
-    "comparison",
-    "paper_vs_run",
-)
 TINY = Settings(
     cycles=2,
     fixed_cycles=1,
@@ -195,7 +187,7 @@ def test_the_ray_backend_gives_the_same_tables(tiny, tmp_path) -> None:
     pytest.importorskip("ray", reason="the ray backend needs the scale extra (ray)")
     out = tmp_path / "ray"
     reproduce(TINY, out, workers=2, backend="ray")
-    for name in (*SUMMARY_TABLES, "per_cycle"):
+    for name in (*TABLE_NAMES, "per_cycle"):
         suffix = ".csv"
         assert (out / f"{name}{suffix}").read_text() == (tiny[0] / f"{name}{suffix}").read_text()
     assert json.loads((out / "run_info.json").read_text())["backend"] == "ray"
@@ -242,7 +234,7 @@ def test_a_policy_that_does_not_load_is_skipped_with_the_reason(tmp_path) -> Non
     assert "policy.safetensors" in found.skipped["residual-broken"]
     labels = {s.label for s in plan(TINY, found)}
     assert "residual-ff" in labels and "residual-broken" not in labels
-    tables = {name: Table(["a"], [["1"]]) for name in SUMMARY_TABLES}
+    tables = {name: Table(["a"], [["1"]]) for name in TABLE_NAMES}
     figs = {name: Path(f"{name}.png") for name in ("fig1", "fig2", "fig3", "payload")}
     text = summary_markdown(TINY, tables, figs, 60.0, "cmd", skipped=found.skipped)
     assert f"Not run here: `residual-broken` ({found.skipped['residual-broken']})" in text

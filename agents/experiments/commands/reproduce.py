@@ -3,6 +3,12 @@
     crs-gym reproduce --quick          # about a minute of runs: 1 seed, 10 cycles
     crs-gym reproduce                  # the full run: 3 seeds, 50 cycles
     crs-gym reproduce --resume         # reuse the runs an interrupted one saved
+    crs-gym reproduce --plant results/calibration/plant.json   # on another plant
+
+``--plant`` (``ideal``, ``paper`` or a plant ``.json``) is every run's plant; the controllers
+keep their default gains unless ``--kp``/``--kd`` say otherwise, or the plant file records
+fitted gains (its ``gains`` entry or the calibration ``report.md`` beside it), which are then
+given to PD, FF, CT and LWPR-FF as options (``--default-gains`` keeps the defaults).
 
 Writes tables (``.md``, ``.csv``), figures (``.png``), every run's record (``runs/``), the
 babbling data (``babbling/``), ``summary.md``, ``provenance.json`` and a claim-by-claim check
@@ -38,18 +44,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--babble-points", type=int, help="motor-babbling points (full: 50,000)")
     p.add_argument("--payload-kg", type=float, default=1.0, help="robustness payload (kg)")
     p.add_argument("--Tc", type=float, default=8.0, help="figure-8 period (s)")
-    p.add_argument(
-        "--plant",
-        default="ideal",
-        help="plant of every run: ideal, paper or a plant .json (default ideal)",
-    )
+    p.add_argument("--plant", default="ideal", help="ideal (default), paper or a plant .json")
     p.add_argument("--kp", type=float, help="PD/FF/CT/LWPR-FF position gain (V/rad)")
     p.add_argument("--kd", type=float, help="PD/FF/CT/LWPR-FF velocity gain (V s/rad)")
-    p.add_argument(
-        "--default-gains",
-        action="store_true",
-        help="keep the controllers' default gains even if the plant file has fitted ones",
-    )
+    keep = "keep the controllers' default gains even if the plant file has fitted ones"
+    p.add_argument("--default-gains", action="store_true", help=keep)
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes")
     p.add_argument("--backend", choices=BACKENDS, default="local", help="where the runs execute")
     p.add_argument("--address", help="a running Ray cluster (auto or HOST:PORT), --backend ray")

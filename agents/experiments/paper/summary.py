@@ -10,6 +10,16 @@ from agents.experiments.paper.tables import Table
 from agents.experiments.provenance import machine_text
 from agents.files import atomic_write_text
 
+#: The tables the summary shows, by name.
+TABLE_NAMES = (
+    "table1",
+    "table2",
+    "claims",
+    "payload",
+    "payload_claims",
+    "comparison",
+    "paper_vs_run",
+)
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
 TASK_NAMES = {"crs_gym/A460Figure8-v0": "figure-8", "crs_gym/A460Circle-v0": "circle"}
 
@@ -27,8 +37,7 @@ def summary_markdown(
     """The paper's tables and figures side by side with this run's.
 
     :param settings: the experiment.
-    :param tables: by name: ``table1, table2, claims, payload, payload_claims, comparison,
-        paper_vs_run``.
+    :param tables: by name: those of :data:`TABLE_NAMES`.
     :param figure_files: by name: ``fig1, fig2, fig3, payload``.
     :param wall_time_s: the reproduction's duration (s).
     :param command: the command line that made it.
