@@ -67,7 +67,7 @@ def _cells(values: NDArray[np.float64] | list[float], digits: int = 2) -> str:
 
 
 def _paper_joint(label: str) -> str:
-    return _cells(paper.TABLE1[label])
+    return _cells(paper.TABLE1[label][:3])
 
 
 def _fixed(series: dict[str, Series], label: str) -> NDArray[np.float64]:
