@@ -163,6 +163,11 @@ def test_the_claims_table_shows_criterion_verdict_and_margin() -> None:
     series["ct"].joint[...] *= 0.5
     table = claims_table(claims(series))
     assert table.header == ["claim", "paper", "this run", "criterion", "holds?", "margin"]
+    payload = {k: paper_run()["ff"] for k in ("ff-payload", "lwpr-rbd-payload")}
+    for line in (table.markdown() + claims_table(payload_claims(payload, 1)).markdown()).split(
+        "\n"
+    )[2:-1]:
+        assert line.count("|") == 7, line  # no cell breaks the Markdown table
     row = table.rows[0]
     assert row[0] == "FF beats CT (avg joint RMS)" and row[4] == "**no**"
     assert row[5] == f"{1.55 / 2 - 1.38:+.3f} deg"
