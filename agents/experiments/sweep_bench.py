@@ -149,7 +149,8 @@ def study_plan(
 ) -> dict[str, float]:
     """Hours for a study of ``n_runs`` runs of ``cycles`` cycles at ``tc`` from the measured cost.
 
-    Here: the runs share this machine's cores at the measured 2-worker speed-up; on the cluster:
+    Here: the faster of 1 worker and 2 workers (the measured speed-up; on a machine shared
+    with other programs a second worker may not get a second core); on the cluster:
     ``cluster_cores`` one-CPU tasks at perfect scaling plus Ray's measured per-run overhead
     (the runs are independent, and the longest run bounds the tail).
 
@@ -163,7 +164,7 @@ def study_plan(
     speedup = result["derived"].get("speedup_local_2v1", 1.0)
     overhead = max(0.0, result["derived"].get("ray_overhead_per_run_s_w2", 0.0))
     cores = machine()["cores"]
-    here_s = n_runs * run_s / (speedup if cores >= 2 else 1.0)
+    here_s = n_runs * run_s / (max(speedup, 1.0) if cores >= 2 else 1.0)
     waves = -(-n_runs // cluster_cores)
     cluster_s = waves * (run_s + overhead)
     return {
