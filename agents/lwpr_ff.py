@@ -224,12 +224,12 @@ class LWPRFFAgent(Agent):
         return self.lwpr.num_rfs
 
     def train(self, data: BabblingData) -> None:
-        """Update the model with every point of ``data``, in order (the ``mb`` initialisation).
+        """Update the model with every point of ``data``, in order (the ``mb`` initialisation),
+        in one compiled call (:meth:`agents.lwpr.LWPR.update_many`).
 
         :param data: training points of the map (16).
         """
-        for x, y in zip(data.X, data.Y, strict=True):
-            self.lwpr.update(x, y)
+        self.lwpr.update_many(data.X, data.Y)
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the learned model to ``path`` and its prior kind to ``path + ".json"``.

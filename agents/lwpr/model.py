@@ -10,6 +10,7 @@ from typing import Any, Literal, overload
 import numpy as np
 
 from agents.lwpr import io, kernels, layout, rf
+from agents.lwpr import predict_kernels as pk
 from agents.lwpr.params import LWPRParams, metric_arrays, norm_vector
 from agents.lwpr.prior import PriorFn, PriorJacobianFn, linearise
 from agents.lwpr.validate import check_state
@@ -210,7 +211,7 @@ class LWPR:
         if create and self._has_prior:
             self._apply_prior(x)
         out = np.empty((2, self.n_out))
-        if kernels.predict(self._F, self._ints, self._reals, x, return_conf, self._ws, out) < 0:
+        if pk.predict(self._F, self._ints, self._reals, x, return_conf, self._ws, out) < 0:
             raise ValueError(f"x has a non-finite entry: {x!r}")
         return (out[0], out[1]) if return_conf else out[0]
 
@@ -239,7 +240,7 @@ class LWPR:
             for t in range(X.shape[0]):
                 out[t] = self.predict(X[t], return_conf=True)
         else:
-            kernels.predict_many(self._F, self._ints, self._reals, X, return_conf, self._ws, out)
+            pk.predict_many(self._F, self._ints, self._reals, X, return_conf, self._ws, out)
         Y = np.ascontiguousarray(out[:, 0])
         return (Y, np.ascontiguousarray(out[:, 1])) if return_conf else Y
 
@@ -369,7 +370,7 @@ class LWPR:
         """Algorithm 1: a prior RF at x for every output without an RF activated > w_gen."""
         self._check_range(x, self._norm_in, "x")
         w_max = np.empty(self.n_out)
-        kernels.max_weights(self._F, self._ints, self._reals, x, self._ws, w_max)
+        pk.max_weights(self._F, self._ints, self._reals, x, self._ws, w_max)
         need = w_max <= self.params.w_gen
         if self.params.max_rfs is not None:
             need &= self._counts[0] < self.params.max_rfs

@@ -1,0 +1,208 @@
+"""The distance-metric step of one receptive field, compiled with numba.
+
+Step 4 of an RF's update (:mod:`agents.lwpr.rf` has the others): one stochastic gradient step
+(12) on the penalised leave-one-out cost (13) with respect to the upper-triangular factor ``M``
+of the distance metric ``D = M^T M``, optionally with meta learning of the per-entry rates
+(Vijayakumar, D'Souza & Schaal 2005; the reference library of Klanke, Vijayakumar & Schaal
+2008), then ``D`` recomputed from ``M``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from agents.lwpr.rf import (
+    ALPHA,
+    HM,
+    LAMBDA,
+    N_DATA,
+    N_REG,
+    PRM_META_RATE,
+    PRM_PENALTY,
+    SSS2,
+    SUM_E2,
+    SUM_ECV2,
+    SUM_W,
+    B,
+    C,
+    D,
+    H,
+    M,
+    R,
+    S,
+)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _dist_derivatives(
+    F, k, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2, dwdm, dj2dm, ddwdmdm, ddj2dmdm
+):
+    """Derivatives of w and of the penalty of (13) in the upper-triangular entries of M."""
+    om = off[M]
+    od = off[D]
+    if diag:
+        for a in range(n):
+            ij = a
+            aux = 2.0 * F[k, om + ij]
+            dq = dx[a] * dx[a] * aux
+            dwdm[ij] = dq * dwdq
+            dj2dm[ij] = pen2 * F[k, od + ij] * aux
+            if meta:
+                ddwdmdm[ij] = ddwdqdq * dq * dq + 2.0 * dwdq * dx[a] * dx[a]
+                ddj2dmdm[ij] = pen2 * (2.0 * F[k, od + ij] + aux * aux)
+        return
+    for a in range(n):
+        for m in range(a, n):
+            dq = 0.0
+            sum_aux = 0.0
+            sum_aux1 = 0.0
+            for i in range(a, n):
+                m_ai = F[k, om + a * n + i]
+                dq += dx[i] * m_ai
+                sum_aux += F[k, od + m * n + i] * m_ai  # D[i, m] (D is symmetric)
+                sum_aux1 += (2.0 if i == m else 1.0) * m_ai * m_ai
+            dq *= 2.0 * dx[m]
+            ij = a * n + m
+            dwdm[ij] = dq * dwdq
+            dj2dm[ij] = 2.0 * pen2 * sum_aux
+            if meta:
+                ddwdmdm[ij] = ddwdqdq * dq * dq + 2.0 * dwdq * dx[m] * dx[m]
+                ddj2dmdm[ij] = 2.0 * pen2 * (F[k, od + m * n + m] + sum_aux1)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _step_entry(F, k, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m):
+    """Gradient step (12) on one entry of M; with meta learning the incremental
+    delta-bar-delta rule (Sutton 1992) adapts its rate. A step larger than a tenth of the
+    largest entry of M is not taken; the rate is halved instead (reference safety rule)."""
+    oa = off[ALPHA]
+    if meta:
+        aux = meta_rate * trans_mul * djdm * F[k, off[HM] + ij]
+        aux = min(0.1, max(-0.1, aux))
+        b = min(10.0, max(-10.0, F[k, off[B] + ij] - aux))
+        F[k, off[B] + ij] = b
+        alpha = math.exp(b)
+        F[k, oa + ij] = alpha
+        aux = max(0.0, 1.0 - alpha * ddjdmdm * trans_mul)
+        F[k, off[HM] + ij] = F[k, off[HM] + ij] * aux - alpha * trans_mul * djdm
+    delta = F[k, oa + ij] * trans_mul * djdm
+    if delta > 0.1 * max_m:
+        F[k, oa + ij] *= 0.5
+    else:
+        F[k, off[M] + ij] -= delta
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def update_distance_metric(F, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, scratch, diag, meta):
+    """Stochastic gradient step (12) on M (D = M^T M) for the penalised leave-one-out cost (13).
+
+    ``diag`` and ``meta`` are the model's ``diag_only`` and ``meta`` flags (arguments, so that
+    a caller passing constants gets a copy without their branches). ``scratch`` is the tuple
+    of workspace rows ``dx, ps, pse, dwdm, dj2dm, ddwdmdm, ddj2dmdm``, made once per update
+    (no array views, hence no reference counting, per RF).
+
+    The leave-one-out cost uses the PLS sufficient statistics (Vijayakumar et al. 2005,
+    appendix); the penalty is ``penalty / n * sum(D_ij^2)``. The step is scaled by the
+    "transient multiplier" ``min(1, (sum_e2 / sum_e_cv2)^4)`` of the reference library.
+    Returns that multiplier.
+    """
+    nreg = int(F[k, off[N_REG]])
+    olam, ond, os_, oss2 = off[LAMBDA], off[N_DATA], off[S], off[SSS2]
+    oh, or_ = off[H], off[R]
+    lam0 = F[k, olam]
+    if F[k, ond] * (1.0 - lam0) <= 0.1:
+        return 0.0
+    dx, ps, pse, dwdm, dj2dm, ddwdmdm, ddj2dmdm = scratch
+    e2 = e * e
+    e_cv2 = e_cv * e_cv
+    h = 0.0
+    for i in range(nreg):
+        if F[k, ond + i] * (1.0 - lam0) > 0.1:
+            h += F[k, os_ + i] * F[k, os_ + i] / F[k, oss2 + i]
+    h *= w
+    sw = F[k, off[SUM_W]]
+    if nreg == 1:
+        e_loo = F[k, off[SUM_ECV2]]
+    elif F[k, ond + nreg - 1] > 2.0 * n:
+        e_loo = F[k, off[SUM_ECV2] + nreg - 1]
+    else:
+        e_loo = F[k, off[SUM_ECV2] + nreg - 2]
+    trans_mul = F[k, off[SUM_E2]] / (e_loo + 1e-10)
+    trans_mul *= trans_mul
+    trans_mul *= trans_mul
+    trans_mul = min(trans_mul, 1.0)
+
+    dj1dw = -e_loo / sw + e_cv2
+    for i in range(nreg):
+        if F[k, ond + i] * (1.0 - lam0) > 0.1:
+            ps[i] = F[k, os_ + i] / F[k, oss2 + i]
+            pse[i] = e * ps[i]
+            dj1dw -= 2.0 * pse[i] * F[k, oh + i] + 2.0 * ps[i] * ps[i] * F[k, or_ + i]
+        else:
+            ps[i] = 0.0
+            pse[i] = 0.0
+    dj1dw /= sw
+    w_sw = w / sw
+    oc = off[C]
+    for i in range(n):
+        dx[i] = xn[i] - F[k, oc + i]
+    pen2 = 2.0 * prm[PRM_PENALTY] / n
+    _dist_derivatives(
+        F, k, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2, dwdm, dj2dm, ddwdmdm, ddj2dmdm
+    )
+
+    ddj1dwdw = 0.0
+    if meta:
+        s_pse = 0.0
+        for i in range(nreg):
+            s_pse += F[k, os_ + i] * pse[i]
+        ddj1dwdw = 2.0 * (e2 * h / w - e_cv2 / sw) + e_loo / (sw * sw)
+        for i in range(nreg):
+            ddj1dwdw += 4.0 * (pse[i] / sw + ps[i] * s_pse) * F[k, oh + i]
+        ddj1dwdw /= sw
+
+    om = off[M]
+    max_m = 0.0
+    for a in range(n):
+        for b in range(a, a + 1 if diag else n):
+            max_m = max(max_m, abs(F[k, om + (a if diag else a * n + b)]))
+    meta_rate = prm[PRM_META_RATE]
+    for a in range(n):
+        for b in range(a, a + 1 if diag else n):
+            ij = a if diag else a * n + b
+            djdm = w_sw * dj2dm[ij] + dwdm[ij] * dj1dw
+            ddjdmdm = 0.0
+            if meta:
+                ddjdmdm = w_sw * ddj2dmdm[ij] + ddwdmdm[ij] * dj1dw + dwdm[ij] * dwdm[ij] * ddj1dwdw
+            _step_entry(F, k, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m)
+    metric_from_factor(F, k, off, n, diag)
+
+    for i in range(nreg):
+        if F[k, ond + i] * (1.0 - lam0) <= 0.1:
+            continue
+        lam = F[k, olam + i]
+        si = F[k, os_ + i]
+        F[k, oh + i] = lam * F[k, oh + i] + (w / (1.0 - h)) * si * e_cv * trans_mul
+        F[k, or_ + i] = lam * F[k, or_ + i] + (w * w * e_cv2 / (1.0 - h)) * si * si * trans_mul
+    return trans_mul
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def metric_from_factor(F, k, off, n, diag):
+    """D = M^T M from the upper-triangular M."""
+    om = off[M]
+    od = off[D]
+    if diag:
+        for a in range(n):
+            v = F[k, om + a]
+            F[k, od + a] = v * v
+        return
+    for i in range(n):
+        for j in range(i + 1):
+            acc = 0.0
+            for q in range(j + 1):
+                acc += F[k, om + q * n + i] * F[k, om + q * n + j]
+            F[k, od + i * n + j] = acc
+            F[k, od + j * n + i] = acc
