@@ -272,3 +272,16 @@ def test_a_sweep_from_the_command_line_alone(tmp_path, capsys) -> None:
     assert set(frame["opt.kp"]) == {150.0, 250.0} and set(frame["env.Tc"]) == {2.0}
     by_kp = frame.groupby("opt.kp")["joint_rms_deg_avg"].mean()
     assert by_kp[250.0] < by_kp[150.0]  # stiffer PD tracks better
+
+
+def test_a_plant_file_enters_the_key_by_its_content(tmp_path) -> None:
+    plant = tmp_path / "plant.json"
+    plant.write_text('{"base": "paper"}')
+    spec = RunSpec("a", "pd", {}, env_kwargs={"Tc": 2.0, "plant": str(plant)}, cycles=1)
+    key = run_key(spec, spec.options)
+    plant.write_text('{"base": "paper", "stiffness": 5000.0}')
+    assert run_key(spec, spec.options) != key
+    moved = tmp_path / "moved.json"
+    moved.write_text('{"base": "paper"}')
+    same = RunSpec("a", "pd", {}, env_kwargs={"Tc": 2.0, "plant": str(moved)}, cycles=1)
+    assert run_key(same, same.options) == key

@@ -167,6 +167,9 @@ def run_key(spec: RunSpec, options: Mapping[str, Any]) -> str:
         k: {"sha256": content_hash(v)} if k in FILE_OPTIONS and v is not None else v
         for k, v in options.items()
     }
+    plant = desc["env_kwargs"].get("plant")
+    if isinstance(plant, str) and plant.endswith(".json"):  # a plant file: keyed by content
+        desc["env_kwargs"] = {**desc["env_kwargs"], "plant": {"sha256": content_hash(plant)}}
     return digest({"run": desc, "code_version": code_version()})
 
 

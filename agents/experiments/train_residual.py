@@ -48,7 +48,7 @@ from tqdm import tqdm
 
 import crs_gym  # noqa: F401  (registers the envs)
 from agents.files import check_output_path, staged_dir
-from agents.residual.agent import DEFAULT_POLICY
+from agents.residual.agent import POLICY_DIR
 from agents.residual.env import ALPHA_DEFAULT, FEATURE_SCALES, FRAME_SKIP_DEFAULT, ResidualEnv
 from agents.residual.policy import (
     ARRAYS_FILE,
@@ -60,7 +60,7 @@ from agents.residual.policy import (
 
 ALGOS = ("sac", "td3")
 #: The folder of the policies that ship with the package; replacing one needs ``force``.
-SHIPPED_POLICIES = DEFAULT_POLICY.parent
+SHIPPED_POLICIES = POLICY_DIR  # training refuses to overwrite these without force
 #: Activation modules the numpy forward pass implements, by their name there.
 _ACTIVATIONS = {nn.ReLU: "relu", nn.Tanh: "tanh"}
 

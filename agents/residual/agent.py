@@ -24,7 +24,9 @@ from agents.residual.policy import META_FILE, SavedPolicy, load_policy
 from crs_gym.layout import OBS_SLICES
 
 #: The shipped policy: SAC residual over FF on the figure-8 (Tc = 8 s); see its train.json.
-DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "policies" / "residual_ff"
+#: Where the shipped policies live (package data of :mod:`agents`).
+POLICY_DIR = Path(__file__).resolve().parent.parent / "policies"
+DEFAULT_POLICY = POLICY_DIR / "residual_ff"
 #: Env kwargs that do not change what the policy faces (episode length, rendering, reward).
 IGNORED_CONDITIONS = frozenset(
     {"n_cycles", "render_mode", "width", "height", "reward_weights", "max_joint_speed"}

@@ -21,10 +21,8 @@ from agents.experiments.paper import paper_numbers as paper
 from agents.experiments.paper.claims import INITS
 from agents.experiments.runner import DEFAULT_ENV_ID, build_agent
 from agents.experiments.runspec import BabblingSpec, RunSpec
+from agents.residual.agent import POLICY_DIR
 from crs_gym.presets import load_plant
-
-#: Where shipped residual policies live; used when present and loadable.
-POLICY_DIR = Path(__file__).resolve().parents[2] / "policies"
 
 
 @dataclass(frozen=True)
