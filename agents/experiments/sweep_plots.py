@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from agents.files import atomic_path
+from agents.experiments.plotting import save_figure
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -25,14 +25,6 @@ def _check_columns(frame: pd.DataFrame, columns: Sequence[str]) -> None:
     if missing:
         valid = sorted(frame.columns)
         raise ValueError(f"column(s) {missing} are not in the results; columns: {valid}")
-
-
-def _save(fig: plt.Figure, path: Path) -> Path:
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    return path
 
 
 def final_errors(frame: pd.DataFrame, metric: str) -> pd.DataFrame:
@@ -68,7 +60,7 @@ def plot_cycles(
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7, ncol=2)
     ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 def plot_heatmap(
@@ -93,4 +85,4 @@ def plot_heatmap(
     ax.set_xlabel(x)
     ax.set_ylabel(y)
     fig.colorbar(image, ax=ax, label=f"final {metric}")
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))

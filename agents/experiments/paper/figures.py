@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from agents.experiments.paper.claims import INIT_NAMES, INITS
 from agents.experiments.paper.records import Series
-from agents.files import atomic_path
+from agents.experiments.plotting import save_figure
 
 Trace = dict[str, NDArray[Any]]
 COLORS = {
@@ -31,14 +31,6 @@ COLORS = {
 def _cycle(trace: Trace, cycle: int) -> Trace:
     keep = trace["cycle"] == cycle
     return {k: v[keep] for k, v in trace.items()}
-
-
-def _save(fig: plt.Figure, path: Path) -> Path:
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    return path
 
 
 def fig1(traces: dict[str, Trace], path: Path) -> Path:
@@ -61,7 +53,7 @@ def fig1(traces: dict[str, Trace], path: Path) -> Path:
     axes[0].legend(loc="upper right")
     axes[0].set_title("Fig. 1: FF vs CT, joint error q_d - q over one figure-8 cycle")
     axes[-1].set_xlabel("time in cycle (s)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def fig2(series: dict[str, Series], path: Path) -> Path:
@@ -97,7 +89,7 @@ def fig2(series: dict[str, Series], path: Path) -> Path:
     ax_rf.set_ylabel("RFs per output")
     ax_rf.set_xlabel("cycle")
     ax_rf.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def fig3(traces: dict[str, Trace], last_cycle: int, tc: float, path: Path) -> Path:
@@ -129,7 +121,7 @@ def fig3(traces: dict[str, Trace], last_cycle: int, tc: float, path: Path) -> Pa
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
     fig.suptitle(f"Fig. 3: PD vs LWPR-FF with RBD initialisation, Tc = {tc:g} s")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def fig_payload(
@@ -163,4 +155,4 @@ def fig_payload(
     ax.grid(alpha=0.3, which="both")
     ax.legend()
     ax.set_title("Robustness: unknown payload added mid-run")
-    return _save(fig, path)
+    return save_figure(fig, path)
