@@ -97,8 +97,8 @@ def test_babble_writes_a_data_set_lwpr_ff_can_train_on(tmp_path: Path, capsys) -
     assert sorted(p.name for p in tmp_path.iterdir()) == ["b.npz"]  # no temporary file left
 
 
-@pytest.mark.skipif(shutil.which("crs-gym") is None, reason="the console script is not installed")
 def test_console_script_runs_from_outside_the_checkout(tmp_path: Path) -> None:
+    assert shutil.which("crs-gym"), "the console script is not installed (pip install -e .)"
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     proc = subprocess.run(
         [
