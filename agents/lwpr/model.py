@@ -133,7 +133,7 @@ class LWPR:
         reference library does: each RF's post-update local prediction, weighted (11)).
 
         Raises ``ValueError`` (leaving the model unchanged) if x or y has the wrong shape or an
-        entry that is not finite or beyond :data:`agents.lwpr.kernels.INPUT_LIMIT` (``1e50``),
+        entry that is not finite or beyond :data:`agents.lwpr.kernels.INPUT_LIMIT` (``1e20``),
         raw or normalised: larger values would overflow the model's statistics.
         """
         x = self._vector(x, self.n_in, "x")
