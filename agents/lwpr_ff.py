@@ -120,6 +120,9 @@ class LWPRFFAgent(Agent):
     :param update_every: control periods per model update (10: 100 Hz, the paper's; 1: every
         sample).
     :param cutoff_hz: cutoff of the velocity filter for the training inputs (Hz).
+    :param learn_from_s: time after :meth:`reset` before the first update (s): 0 learns from
+        the start, through the env's lead-in (the paper does not say); the lead-in's length
+        learns on the cycles only.
     :param prior_derivatives: ``"analytic"`` (Pinocchio) or ``"numeric"`` (eq. 15) slopes of
         the prior for ``rbd`` and ``gravity``.
     :param lwpr: overrides of :data:`LWPR_DEFAULTS` (any :class:`agents.lwpr.LWPRParams`
@@ -140,6 +143,7 @@ class LWPRFFAgent(Agent):
         kd: ArrayLike = KD_DEFAULT,
         update_every: int = 10,
         cutoff_hz: float = CUTOFF_HZ_DEFAULT,
+        learn_from_s: float = 0.0,
         prior_derivatives: str = "analytic",
         lwpr: dict[str, Any] | None = None,
         model_path: str | None = None,
@@ -148,6 +152,8 @@ class LWPRFFAgent(Agent):
         super().__init__(spec)
         if not (isinstance(update_every, int | np.integer) and update_every >= 1):
             raise ValueError(f"update_every={update_every!r} must be an int >= 1")
+        if not (isinstance(learn_from_s, int | float) and 0.0 <= learn_from_s < np.inf):
+            raise ValueError(f"learn_from_s={learn_from_s!r} must be a finite time >= 0 (s)")
         self.init = _choice("init", init, INITS)
         self.prior_derivatives = _choice("prior_derivatives", prior_derivatives, PRIOR_DERIVATIVES)
         if init == "load" and model_path is None:
@@ -165,6 +171,8 @@ class LWPRFFAgent(Agent):
         self.velocity = VelocityFilter(cutoff_hz, spec.dt, spec.n_joints)
         self.update_every = int(update_every)
         self.cutoff_hz = float(cutoff_hz)
+        self.learn_from_s = float(learn_from_s)
+        self._first_update = int(np.ceil(self.learn_from_s / spec.dt - 1e-9))
         self.lwpr_options = dict(lwpr or {})
         self.model_path = model_path
         babbling = None
@@ -212,6 +220,7 @@ class LWPRFFAgent(Agent):
             **self.feedback.config(),
             "update_every": self.update_every,
             "cutoff_hz": self.cutoff_hz,
+            "learn_from_s": self.learn_from_s,
             "prior_derivatives": self.prior_derivatives,
             "lwpr": self.lwpr_options,
             "model_path": self.model_path,
@@ -273,9 +282,10 @@ class LWPRFFAgent(Agent):
         return self.clip(u_ff + self.feedback(parts))
 
     def observe(self, obs: Obs, action: Volts, reward: float, next_obs: Obs) -> None:
-        """Every ``update_every``-th period: learn ``(q, qd_f, qdd_d) -> applied volts``."""
+        """Every ``update_every``-th period from ``learn_from_s`` on: learn ``(q, qd_f, qdd_d) ->
+        applied volts``."""
         parts = split_obs(obs)
         volts = check_vector(action, self.spec.n_joints, "action")
         self._k += 1
-        if self._k % self.update_every == 0:
+        if self._k % self.update_every == 0 and self._k > self._first_update:
             self.lwpr.update(np.concatenate([parts["q"], self._qd_f, parts["qdd_d"]]), volts)

@@ -7,11 +7,14 @@ A preset is a JSON file (no code runs on load) of the form::
                                   "source": ...}, ...}}
 
 with every parameter's origin beside it. Shipped presets live in ``crs_gym/data/plants``:
-``ideal`` (every effect off: the drive of :mod:`crs_gym.motor` alone) and ``paper`` (typical
-literature values for a harmonic-drive DC-servo arm like the paper's, uncalibrated). A plant is
-given as a preset name, a path to such a file, or a mapping ``{"base": "paper", "stiffness":
-5e3, ...}`` (``base`` defaults to ``ideal``); a file may name a ``base`` too and then needs to
-list only what it changes.
+``ideal`` (every effect off: the drive of :mod:`crs_gym.motor` alone), ``literature`` (typical
+literature values for a harmonic-drive DC-servo arm like the paper's, uncalibrated) and
+``paper`` (the literature preset with friction, dead zone and loss fitted to the paper's
+Table 1 by ``crs-gym calibrate``, with the PD gains chosen with it in its ``gains`` entry).
+A plant is given as a preset name, a path to such a file, or a mapping ``{"base": "paper",
+"stiffness": 5e3, ...}`` (``base`` defaults to ``ideal``); a file may name a ``base`` too and
+then needs to list only what it changes. The ``gains`` entry is for the experiments
+(:mod:`agents.experiments`): the controllers never read a plant file.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from numpy.typing import NDArray
 from crs_gym.drivetrain import PARAMS
 
 #: The shipped presets.
-PRESETS = ("ideal", "paper")
+PRESETS = ("ideal", "literature", "paper")
 _NONNEGATIVE = set(PARAMS) - {"ripple_phase", "gain_error"}
 
 

@@ -69,18 +69,26 @@ class _TrueModelFF(FFAgent):
 
 
 def test_ff_with_the_true_model_tracks_below_one_mm() -> None:
-    env_kwargs = {"sensor_noise": 0.0}
+    env_kwargs = {"sensor_noise": 0.0, "plant": "ideal"}  # the plant is then the rigid model
     agent = _TrueModelFF(control_spec(FIG8, env_kwargs))
     (cycle,) = run_agent(agent, FIG8, env_kwargs=env_kwargs, progress=False).cycles
     assert cycle.rms_task_mm_avg < 1.0
     assert max(cycle.rms_task_mm) < 1.0
 
 
+#: The rigid, ideal plant and the gains chosen with it (its preset's ``gains`` entry).
+IDEAL = {"plant": "ideal"}
+IDEAL_GAINS = {"kp": 200.0, "kd": 4.0}
+
+
 @pytest.fixture(scope="module")
 def fixed_results() -> dict:
-    """One figure-8 cycle (Tc = 8 s) of each fixed controller on the default plant."""
+    """One figure-8 cycle (Tc = 8 s) of each fixed controller on the ideal plant, where the
+    only uncompensated effect under PD is gravity."""
     return {
-        name: run_agent(build_agent(name), FIG8, progress=False).cycles[0]
+        name: run_agent(
+            build_agent(name, FIG8, IDEAL, **IDEAL_GAINS), FIG8, env_kwargs=IDEAL, progress=False
+        ).cycles[0]
         for name in ("pd", "ff", "ct")
     }
 

@@ -17,6 +17,7 @@ from agents.experiments.paper.records import Series
 from agents.experiments.paper.runs import Residuals, Settings, plan, plant_gains
 from agents.experiments.paper.summary import TABLE_NAMES, summary_markdown
 from agents.experiments.paper.tables import claims_table, paper_vs_run
+from crs_gym.presets import preset_path
 
 #: First-cycle joint errors (deg) of the initialisations, ordered as Fig. 2 and Sec. 5.3 say.
 FIRST_JOINT = {"mb": (1.9, 1.0, 1.7), "rbd": (2.0, 1.1, 1.8), "gravity": (2.2, 1.2, 2.0)}
@@ -187,16 +188,19 @@ def test_paper_vs_run_table() -> None:
 def test_the_plant_and_the_gains_reach_every_run() -> None:
     gains = {"kp": 150.0, "kd": 6.0}
     residuals = Residuals(policies={"residual-ff": Path("x")})
-    specs = plan(Settings(cycles=2, seeds=(0,), plant="paper", gains=gains), residuals)
-    assert {s.env_kwargs["plant"] for s in specs} == {"paper"}
+    extra = {"learn_from_s": 1.0}
+    settings = Settings(cycles=2, seeds=(0,), plant="ideal", gains=gains, lwpr_ff=extra)
+    specs = plan(settings, residuals)
+    assert {s.env_kwargs["plant"] for s in specs} == {"ideal"}
     for s in specs:
         if s.agent in ("pd", "ff", "ct", "lwpr-ff"):
             assert (s.options["kp"], s.options["kd"]) == (150.0, 6.0), s.name
+            assert s.options.get("learn_from_s") == (1.0 if s.agent == "lwpr-ff" else None)
         else:
-            assert "kp" not in s.options and s.options["conditions"]["plant"] == "paper"
+            assert "kp" not in s.options and s.options["conditions"]["plant"] == "ideal"
     default = plan(Settings(cycles=2, seeds=(0,)))
-    assert {s.env_kwargs["plant"] for s in default} == {"ideal"}
-    assert not any("kp" in s.options for s in default)
+    assert {s.env_kwargs["plant"] for s in default} == {"paper"}
+    assert not any("kp" in s.options or "learn_from_s" in s.options for s in default)
 
 
 @pytest.mark.parametrize(
@@ -213,25 +217,27 @@ def test_bad_plant_settings_raise(kwargs, message) -> None:
         Settings(**kwargs)
 
 
-def test_fitted_gains_come_from_the_plant_file_or_its_report(tmp_path) -> None:
+def test_the_gains_come_from_the_preset_or_the_plant_file(tmp_path) -> None:
     plant = tmp_path / "plant.json"
     plant.write_text(json.dumps({"name": "x", "parameters": {}}))
-    assert plant_gains(str(plant)) is None and plant_gains("paper") is None
-    (tmp_path / "report.md").write_text("| kp | 192.5 | [50, 400] |\n| kd | 9.995 | [1, 10] |\n")
-    assert plant_gains(str(plant)) == {"kp": 192.5, "kd": 9.995}
-    plant.write_text(json.dumps({"gains": {"kp": 100, "kd": 3}}))
-    assert plant_gains(str(plant)) == {"kp": 100.0, "kd": 3.0}
+    assert plant_gains(str(plant)) is None and plant_gains({"base": "paper"}) is None
+    plant.write_text(json.dumps({"gains": {"kp": 100, "kd": [3, 4, 5]}}))
+    assert plant_gains(str(plant)) == {"kp": 100, "kd": [3, 4, 5]}
+    assert plant_gains("ideal") == {"kp": [200.0] * 3, "kd": [4.0] * 3}
+    paper = json.loads(preset_path("paper").read_text())["gains"]
+    assert plant_gains("paper") == {"kp": paper["kp"], "kd": paper["kd"]}
+    assert plant_gains("literature") is None  # no gains chosen with it: the defaults
 
 
 def test_the_summary_says_which_plant_and_gains(tmp_path) -> None:
     tables = {n: claims_table([]) for n in TABLE_NAMES}
     figs = {name: Path(f"{name}.png") for name in ("fig1", "fig2", "fig3", "payload")}
-    fitted = Settings(plant="paper", gains={"kp": 192.5, "kd": 9.995})
+    fitted = Settings(plant="ideal", gains={"kp": [150.0, 250.0, 100.0], "kd": 4.0})
     text = summary_markdown(fitted, tables, figs, 60.0, "cmd")
-    assert "Plant: `paper`; controller gains: kp = 192.5 V/rad, kd = 9.995 V s/rad" in text
+    assert "Plant: `ideal`; controller gains: kp = 150 / 250 / 100 V/rad, kd = 4 V s/rad" in text
     assert "This run vs the paper" in text
     text = summary_markdown(Settings(), tables, figs, 60.0, "cmd")
-    assert "Plant: `ideal`; controller gains: each controller's defaults." in text
+    assert "Plant: `paper`; controller gains: each controller's defaults." in text
 
 
 def test_the_command_passes_the_plant_and_checks_the_gains(tmp_path, capsys) -> None:

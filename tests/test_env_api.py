@@ -185,7 +185,7 @@ def test_observation_layout_and_bounds() -> None:
 
 
 def test_info_keys_and_true_tool_position() -> None:
-    env = gym.make(FIG8)
+    env = gym.make(FIG8, plant="ideal")  # the drivetrain's extra keys: test_plant_presets.py
     obs, info = env.reset(seed=0)
     expected = {"time", "step", "cycle", "q", "qd", "x", "x_d", "tau", "volts", "current",
                 "volts_clipped", "current_limited", "payload_kg"}  # fmt: skip
@@ -300,18 +300,20 @@ def test_frame_skip_holds_the_action_and_averages_the_reward() -> None:
     assert A460Env.metadata["render_fps"] == 1000  # the class's dict is not mutated
 
 
-def test_reward_equals_tracking_and_effort_computed_from_info() -> None:
-    """Without noise the measured angle is the true one (info) rounded to a count; the reward
-    is then fixed by info, the reference and the weights."""
+@pytest.mark.parametrize("plant, angle", [("ideal", "q"), ("paper", "motor_angle")])
+def test_reward_equals_tracking_and_effort_computed_from_info(plant: str, angle: str) -> None:
+    """Without noise the measured angle is the encoder's (the link's on a rigid plant, the
+    motor's / N on the compliant one, both in info) rounded to a count; the reward is then
+    fixed by info, the reference and the weights."""
     weights = (2.0, 0.5)
-    env = gym.make(FIG8, reward_weights=weights, sensor_noise=0.0)
+    env = gym.make(FIG8, reward_weights=weights, sensor_noise=0.0, plant=plant)
     obs, _ = env.reset(seed=0)
     ref, res = env.unwrapped.reference, 2 * np.pi / 400_000
     rng = np.random.default_rng(3)
     for _ in range(200):
         action = pd_volts(obs) + rng.uniform(-3.0, 3.0, 3).astype(np.float32)
         obs, reward, _, _, info = env.step(action)
-        q_meas = res * np.round(info["q"] / res)
+        q_meas = res * np.round(info[angle] / res)
         error_deg = np.rad2deg(ref.sample(info["step"])[:3] - q_meas)
         effort = np.sum((info["volts"] / 32.0) ** 2)
         expected = -weights[0] * np.sum(error_deg**2) - weights[1] * effort

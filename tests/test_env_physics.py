@@ -1,4 +1,6 @@
-"""The plant's physics: rigid bodies, rotor inertia, drives, encoders, references."""
+"""The plant's physics: rigid bodies, rotor inertia, drives, encoders, references (on the
+``ideal`` plant, whose rigid-body model these checks integrate; the drivetrain effects of the
+default ``paper`` plant have their own tests in ``test_plant_drivetrain.py``)."""
 
 from __future__ import annotations
 
@@ -63,7 +65,7 @@ def test_a_plant_step_is_semi_implicit_euler_of_the_model_with_rotor_inertia(pay
 def test_with_zero_volts_the_arm_falls_as_the_model_predicts() -> None:
     """Shorted motors brake the fall by back-EMF; integrate that model independently."""
     motor = A460_MOTOR.replace(L=0.0)  # quasi-static current: i = (0 - Ke N qd) / R
-    env = gym.make(FIG8, motor=motor, sensor_noise=0.0, n_cycles=None)
+    env = gym.make(FIG8, motor=motor, sensor_noise=0.0, n_cycles=None, plant="ideal")
     _, info = env.reset(seed=0)
     model, data = _true_model()
     q, qd = info["q"].copy(), info["qd"].copy()
@@ -83,7 +85,7 @@ def test_with_zero_volts_the_arm_falls_as_the_model_predicts() -> None:
 
 def _track(model: RigidBodyModel, feedback: bool) -> np.ndarray:
     """RMS task error (mm) of one figure-8 cycle under the model's feedforward (+ PD)."""
-    env = gym.make(FIG8, sensor_noise=0.0, n_cycles=1)
+    env = gym.make(FIG8, sensor_noise=0.0, n_cycles=1, plant="ideal")
     obs, info = env.reset(seed=0)
     errors = []
     while True:
@@ -110,7 +112,7 @@ def test_true_model_feedforward_tracks_the_figure8_within_1mm() -> None:
 
 def test_payload_makes_the_arm_sag_under_the_same_feedforward() -> None:
     model = RigidBodyModel(TRUE_URDF, A460_MOTOR)
-    env = gym.make(FIG8, sensor_noise=0.0, n_cycles=None)
+    env = gym.make(FIG8, sensor_noise=0.0, n_cycles=None, plant="ideal")
     obs, _ = env.reset(seed=0)
     sag = []
     for k in range(600):

@@ -127,6 +127,9 @@ def test_update_every_sets_the_training_rate(spec: ControlSpec) -> None:
         steps[k] = agent.lwpr.n_data
     total = 1000 + 2000  # lead-in and one cycle of 1 ms steps
     assert steps == {1: total, 10: total // 10}
+    cycles_only = build_agent("lwpr-ff", FIG8, FAST, init="none", learn_from_s=1.0)
+    run_agent(cycles_only, FIG8, env_kwargs=FAST, progress=False)
+    assert cycles_only.lwpr.n_data == 2000 // 10  # nothing from the 1 s lead-in
 
 
 def test_babbling_is_seeded_saved_and_reloaded(tmp_path: Path) -> None:
@@ -162,6 +165,8 @@ def test_mb_init_trains_on_the_babbling_data(spec: ControlSpec, tmp_path: Path) 
         ({"init": "rdb"}, r"init='rdb' must be one of \['rbd', 'gravity', 'mb', 'none', 'load'\]"),
         ({"prior_derivatives": "exact"}, r"prior_derivatives='exact'"),
         ({"update_every": 0}, r"update_every=0"),
+        ({"learn_from_s": -1.0}, r"learn_from_s=-1.0 must be a finite time >= 0"),
+        ({"learn_from_s": float("nan")}, r"learn_from_s=nan"),
         ({"init": "load"}, r"needs model_path"),
         ({"lwpr": {"init_DD": 1.0}}, r"init_DD.*valid"),
         ({"lwpr": {"w_gen": 2.0}}, r"w_gen=2.0"),

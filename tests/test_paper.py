@@ -48,7 +48,7 @@ def test_plan_covers_the_paper_and_the_payload_run() -> None:
     assert by_name["ff-payload_seed1"].payload_schedule == {2: 1.0}
     mb = by_name["lwpr-mb_seed1"].babbling
     assert mb is not None and (mb.seed, mb.n_points) == (1, 500)
-    conditions = {"Tc": 8.0, "sensor_noise": 1.0, "plant": "ideal"}
+    conditions = {"Tc": 8.0, "sensor_noise": 1.0, "plant": "paper"}
     conditions["env_id"] = "crs_gym/A460Figure8-v0"
     assert by_name["residual-ff_seed0"].options == {"path": "x", "conditions": conditions}
     assert [s for s in specs if s.agent == "residual"] == [
@@ -157,8 +157,8 @@ def test_resume_reruns_exactly_the_runs_whose_settings_changed(tiny, tmp_path) -
     assert after["ff-payload_seed0"]["description"]["payload_schedule"] == {"1": 2.0}
     info = json.loads((out / "run_info.json").read_text())
     assert info["reused"] == len(after) - 2
-    assert (info["plant"], info["gains"]) == ("ideal", "controller defaults")
-    assert "Plant: `ideal`" in (out / "summary.md").read_text()
+    assert (info["plant"], info["gains"]) == ("paper", "controller defaults")
+    assert "Plant: `paper`" in (out / "summary.md").read_text()
     assert "(+2 kg)" in (out / "payload.md").read_text()
     assert f"({len(after) - 2} runs reused" in (out / "summary.md").read_text()
 

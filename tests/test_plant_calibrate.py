@@ -10,37 +10,73 @@ import pytest
 
 from agents.experiments import calibrate as cal
 from agents.experiments.commands.calibrate import main
-from crs_gym.presets import load_plant
+from crs_gym.presets import load_plant, preset_path
 
 
 def test_unit_cube_maps_onto_the_bounds() -> None:
-    low, high = cal.physical(np.zeros(len(cal.PARAMETERS))), cal.physical(np.ones(9))
+    n = len(cal.PARAMETERS)
+    low, high = cal.physical(np.zeros(n)), cal.physical(np.ones(n))
     for b in cal.PARAMETERS:
         assert (low[b.name], high[b.name]) == (b.low, b.high)
-    clipped = cal.physical(np.full(9, 2.0))  # CMA-ES may step outside: clipped to the bound
+    clipped = cal.physical(np.full(n, 2.0))  # CMA-ES may step outside: clipped to the bound
     assert all(clipped[b.name] == b.high for b in cal.PARAMETERS)
-    with pytest.raises(ValueError, match="x must hold 9 numbers"):
+    with pytest.raises(ValueError, match=f"x must hold {n} numbers"):
         cal.physical([0.5, 0.5])
 
 
+def test_every_bound_lies_in_the_typical_range_the_base_preset_documents() -> None:
+    doc = json.loads(preset_path(cal.BASE_PRESET).read_text())["parameters"]
+    for b in cal.PARAMETERS:
+        key = b.name.rsplit("_", 1)[0] if b.name.startswith("joint_coulomb") else b.name
+        if key in doc:
+            lo, hi = doc[key]["typical"]
+            assert lo <= b.low < b.high <= hi, b.name
+
+
+def _fit() -> cal.Calibration:
+    values = cal.physical(np.linspace(0.1, 0.9, len(cal.PARAMETERS)))
+    rms = {"ff": [1.0, 1.0, 1.0], "ct": None}
+    return cal.Calibration(values, 0.5, rms, [0.9, 0.5], 16, {"no compute delay": rms})
+
+
 def test_written_preset_loads_and_carries_the_fitted_values(tmp_path) -> None:
-    values = cal.physical(np.linspace(0.1, 0.9, 9))
-    fit = cal.Calibration(values, 0.5, {"ff": [1.0, 1.0, 1.0], "ct": None}, [0.9, 0.5], 16)
+    fit = _fit()
+    values = fit.values
     path = tmp_path / "plant.json"
     path.write_text(json.dumps(cal.preset_document(fit)))
     _, plant = load_plant(path)
-    _, paper = load_plant("paper")
+    _, base = load_plant(cal.BASE_PRESET)
     np.testing.assert_allclose(
         plant["joint_coulomb"], [values[f"joint_coulomb_{j}"] for j in (1, 2, 3)]
     )
-    np.testing.assert_allclose(plant["stiffness"], paper["stiffness"] * values["stiffness_scale"])
-    assert plant["delay_steps"][0] == round(values["delay_steps"])
-    np.testing.assert_array_equal(plant["damping"], paper["damping"])  # not fitted: the preset's
+    np.testing.assert_allclose(plant["brush_drop"], values["brush_drop"])
+    for key in ("stiffness", "damping", "delay_steps", "lugre_sigma0"):  # not fitted
+        np.testing.assert_array_equal(plant[key], base[key])
     doc = json.loads(path.read_text())
     assert "fitted by crs-gym calibrate" in doc["parameters"]["brush_drop"]["source"]
+    assert doc["calibrated"] is True and doc["name"] == "paper"
+    kp = [float(f"{values[f'kp_{j}']:.4g}") for j in (1, 2, 3)]
+    assert doc["gains"]["kp"] == kp and doc["gains"]["kd"] == [cal.KD] * 3
     report = cal.report_markdown(fit)
     assert "| FF | 1 | 1.75 | 1.000 | -42.9% |" in report
     assert "| CT | 2 | 1.05 | terminated | - |" in report
+    row = "| no compute delay | 1.000 (+0.0%) | 1.000 (+0.0%) | 1.000 (+0.0%) | terminated"
+    assert row in report
+
+
+def test_the_fitted_plant_reproduces_its_report() -> None:
+    """The shipped paper preset, with the gains in its file, gives the errors its fit reported
+    (to 2 % on each: the report's runs used the gains before rounding them to 4 digits)."""
+    doc = json.loads(preset_path("paper").read_text())
+    values = {f"joint_coulomb_{j}": doc["parameters"]["joint_coulomb"]["value"][j - 1]
+              for j in (1, 2, 3)}  # fmt: skip
+    values.update({f"kp_{j}": doc["gains"]["kp"][j - 1] for j in (1, 2, 3)})
+    for key in ("brush_drop", "load_loss"):
+        values[key] = doc["parameters"][key]["value"]
+    rms = cal.measure(values)
+    assert cal.cost_of(rms) == pytest.approx(doc["fit"]["cost"], rel=0.05)
+    for name in cal.TARGETS:
+        np.testing.assert_allclose(rms[name], doc["fit"]["rms"][name], rtol=0.02)
 
 
 def test_command_checks_its_output_paths_before_any_work(tmp_path, capsys) -> None:

@@ -29,7 +29,8 @@ def test_every_preset_value_has_its_origin_and_lies_in_its_typical_range(name: s
             assert np.all(
                 (lo <= np.asarray(entry["value"])) & (np.asarray(entry["value"]) <= hi)
             ), key
-    assert doc["calibrated"] is (name == "ideal")  # the paper preset is marked uncalibrated
+    # ideal has nothing to calibrate; literature is typical values; paper is fitted to Table 1
+    assert doc["calibrated"] is (name != "literature")
 
 
 @pytest.mark.parametrize(
@@ -67,16 +68,28 @@ def test_a_plant_file_with_a_base_and_a_mapping_give_the_same_values(tmp_path) -
     np.testing.assert_array_equal(from_file["stiffness"], [2e4] * 3)
 
 
-def test_the_default_plant_is_the_ideal_preset() -> None:
-    default, ideal = gym.make(FIG8), gym.make(FIG8, plant="ideal")
-    assert default.unwrapped.drivetrain is None and ideal.unwrapped.drivetrain is None
+def test_the_default_plant_is_the_paper_preset() -> None:
+    default, paper = gym.make(FIG8), gym.make(FIG8, plant="paper")
+    assert default.unwrapped.plant_name == "paper"
+    assert default.unwrapped.drivetrain is not None
     obs_a, _ = default.reset(seed=0)
-    obs_b, _ = ideal.reset(seed=0)
+    obs_b, _ = paper.reset(seed=0)
     for _ in range(200):
         obs_a, r_a, *_ = default.step(pd_volts(obs_a))
-        obs_b, r_b, *_ = ideal.step(pd_volts(obs_b))
+        obs_b, r_b, *_ = paper.step(pd_volts(obs_b))
         np.testing.assert_array_equal(obs_a, obs_b)
         assert r_a == r_b
+    ideal = gym.make(FIG8, plant="ideal")
+    assert ideal.unwrapped.drivetrain is None
+
+
+def test_the_controllers_default_gains_are_the_ones_chosen_with_the_default_preset() -> None:
+    from agents.pd import KD_DEFAULT, KP_DEFAULT
+
+    gains = json.loads(preset_path("paper").read_text())["gains"]
+    assert list(KP_DEFAULT) == gains["kp"] and list(KD_DEFAULT) == gains["kd"]
+    ideal = json.loads(preset_path("ideal").read_text())["gains"]
+    assert ideal["kp"] != gains["kp"]  # the ideal plant's runs name theirs explicitly
 
 
 def test_paper_plant_reads_the_motor_side_and_reports_its_effects() -> None:
@@ -94,10 +107,13 @@ def test_paper_plant_reads_the_motor_side_and_reports_its_effects() -> None:
     stiffness = load_plant("paper")[1]["stiffness"]
     # the shoulder's flexspline winds up under gravity: tens of counts between motor and link
     assert np.abs(np.mean(deflections[-200:], axis=0)[1]) > 20 * RES
-    # the spring torque is the flexspline's K times the deflection, within its ripple and damping
-    ripple = stiffness * load_plant("paper")[1]["ripple_amplitude"]
+    # the link's torque is the flexspline's K times the deflection, within its ripple, damping
+    # and the link-side friction
+    values = load_plant("paper")[1]
+    ripple = stiffness * values["ripple_amplitude"]
     spring_part = stiffness * (info["motor_angle"] - info["q"])
-    assert np.all(np.abs(info["spring_torque"] - spring_part) < ripple + 1.0)
+    bound = ripple + values["joint_coulomb"] + 1.0
+    assert np.all(np.abs(info["spring_torque"] - spring_part) < bound)
     assert np.all(info["winding_temp_rise"] > 0)  # the windings warm up
     # the delay and the electronics: the armature volts differ from the command
     assert np.all(np.abs(info["motor_volts"] - info["volts"]) > 1e-3)

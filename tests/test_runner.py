@@ -13,6 +13,7 @@ import pytest
 
 from agents.experiments.runner import RunResult, build_agent, parse_options, run_agent
 from agents.lwpr_ff import LWPRFFAgent
+from agents.pd import KD_DEFAULT, KP_DEFAULT
 from scripts.evaluate import main
 from tests.helpers import FIG8
 
@@ -121,7 +122,8 @@ def test_result_json_has_the_documented_keys(recorded: RunResult) -> None:
     data = json.loads(recorded.to_json())
     assert set(data) == {"cycles", "config", "wall_time_s", "termination"}
     assert all(set(c) == CYCLE_KEYS for c in data["cycles"])
-    assert data["config"]["agent"] == {"name": "pd", "config": {"kp": [200.0] * 3, "kd": [4.0] * 3}}
+    gains = {"kp": list(KP_DEFAULT), "kd": list(KD_DEFAULT)}
+    assert data["config"]["agent"] == {"name": "pd", "config": gains}
     assert data["config"]["n_cycles"] == 2 and data["config"]["env_kwargs"] == FAST
     assert "trace" in json.loads(recorded.to_json(include_trace=True))
 
@@ -136,14 +138,16 @@ def test_payload_schedule_loads_the_arm_from_its_cycle() -> None:
     result = run_agent(
         build_agent("pd"),
         FIG8,
-        n_cycles=2,
+        n_cycles=3,
         env_kwargs=FAST,
         progress=False,
-        payload_schedule={1: 2.0},
+        payload_schedule={2: 2.0},
     )
-    unloaded, loaded = result.cycles
-    assert loaded.rms_task_mm[2] > 1.5 * unloaded.rms_task_mm[2]  # PD sags under the load
-    assert result.config["payload_schedule"] == {1: 2.0}
+    first, unloaded, loaded = (c.rms_task_mm[2] for c in result.cycles)
+    # PD sags under the load (no gravity compensation): the z error changes from the cycle the
+    # load is on, by far more than it changes from one unloaded cycle to the next
+    assert loaded - unloaded > 10 * abs(unloaded - first) and loaded - unloaded > 1.0
+    assert result.config["payload_schedule"] == {2: 2.0}
 
 
 @pytest.mark.parametrize(

@@ -2,9 +2,14 @@
 
 The only targets are Table 1's six numbers: the RMS joint error (deg) of FF and of CT per joint
 on the figure-8 at Tc = 8 s (FF 1.75 / 0.88 / 1.51, CT 1.82 / 1.05 / 1.78). A handful of
-physically bounded parameters (:data:`PARAMETERS`) are fitted with CMA-ES (Hansen's ``cma``),
-the population's runs in parallel processes. Table 2, Figs. 2-3 and the learning claims are
-held out: nothing here reads them. The controllers' nominal model stays as it is.
+physically bounded parameters (:data:`PARAMETERS`: the friction and dead-zone levels and the
+per-joint position gains) are fitted with CMA-ES (Hansen's ``cma``) from the ``literature``
+preset, the population's runs in parallel processes. Table 2, Figs. 2-3 and the learning claims
+are held out: nothing here reads them. The controllers' nominal model stays as it is.
+
+The other effects of the preset (compliance, LuGre, ripple, delay, amplifier, thermal drift)
+and the velocity gain are not fitted: at Tc = 8 s each moves Table 1's numbers by about 1 % or
+less, so Table 1 cannot identify them; :func:`unfitted_sensitivity` measures this for the report.
 """
 
 from __future__ import annotations
@@ -19,14 +24,18 @@ import numpy as np
 
 from agents import ControlSpec, make_agent
 from agents.experiments.runner import run_agent
-from crs_gym.presets import load_plant, preset_path
+from crs_gym.presets import preset_path
 
 ENV_ID = "crs_gym/A460Figure8-v0"
+#: The preset the fit starts from and leaves unfitted parameters at.
+BASE_PRESET = "literature"
 #: Table 1 of the paper: avg RMS joint error (deg) per joint, figure-8, Tc = 8 s.
 TARGETS: dict[str, tuple[float, float, float]] = {
     "ff": (1.75, 0.88, 1.51),
     "ct": (1.82, 1.05, 1.78),
 }
+#: The velocity gain of FF's and CT's PD (V s/rad), not fitted (see the module docstring).
+KD = 4.0
 #: Cost of a run that ends early (a joint limit or overspeed): far above any finished run's.
 FAILED_COST = 1e3
 
@@ -42,18 +51,30 @@ class Bound:
     meaning: str
 
 
-#: The fitted parameters (9), each within physical bounds.
+#: The fitted parameters (8), each within the typical range the ``literature`` preset documents
+#: (friction, dead zone, loss); the gains within [25, 400] V/rad, with the drive's 3.6 N m/V and
+#: the joints' inertias closed loops of about 1 to 5 Hz.
 PARAMETERS: tuple[Bound, ...] = (
-    Bound("joint_coulomb_1", 0.0, 15.0, "N m", "link-side Coulomb friction, waist"),
-    Bound("joint_coulomb_2", 0.0, 15.0, "N m", "link-side Coulomb friction, shoulder"),
-    Bound("joint_coulomb_3", 0.0, 15.0, "N m", "link-side Coulomb friction, elbow"),
-    Bound("stiffness_scale", 0.3, 3.0, "-", "flexspline stiffness relative to the paper preset"),
-    Bound("brush_drop", 0.0, 2.0, "V", "brush drop / amplifier dead zone, all joints"),
-    Bound("load_loss", 0.05, 0.4, "-", "transmission loss (1 - efficiency), all joints"),
-    Bound("delay_steps", 0.0, 1.0, "samples", "compute delay, rounded to 0 or 1"),
-    Bound("kp", 50.0, 400.0, "V/rad", "position gain of FF's and CT's PD (the paper's unknown)"),
-    Bound("kd", 1.0, 10.0, "V s/rad", "velocity gain of FF's and CT's PD"),
+    Bound("joint_coulomb_1", 0.0, 10.0, "N m", "link-side Coulomb friction, waist"),
+    Bound("joint_coulomb_2", 0.0, 10.0, "N m", "link-side Coulomb friction, shoulder"),
+    Bound("joint_coulomb_3", 0.0, 10.0, "N m", "link-side Coulomb friction, elbow"),
+    Bound("brush_drop", 0.3, 2.0, "V", "brush drop / amplifier dead zone, all joints"),
+    Bound("load_loss", 0.1, 0.4, "-", "transmission loss (1 - efficiency), all joints"),
+    Bound("kp_1", 25.0, 400.0, "V/rad", "position gain of FF's and CT's PD, waist"),
+    Bound("kp_2", 25.0, 400.0, "V/rad", "position gain of FF's and CT's PD, shoulder"),
+    Bound("kp_3", 25.0, 400.0, "V/rad", "position gain of FF's and CT's PD, elbow"),
 )
+#: The effects not fitted, each switched off (or the gain changed) in turn by
+#: :func:`unfitted_sensitivity`: label -> plant override or ``kd`` change.
+UNFITTED: dict[str, dict[str, Any]] = {
+    "rigid joints (stiffness 0)": {"stiffness": 0.0},
+    "no compute delay": {"delay_steps": 0.0},
+    "tanh Coulomb instead of LuGre": {"lugre_sigma0": 0.0},
+    "no wave-generator ripple": {"ripple_amplitude": 0.0},
+    "ideal amplifier (no lag, no gain error)": {"amp_bandwidth": 0.0, "gain_error": 0.0},
+    "no thermal drift": {"temp_coeff": 0.0},
+    "kd 10 instead of 4 V s/rad": {"kd": 10.0},
+}
 
 
 def physical(x: Sequence[float]) -> dict[str, float]:
@@ -65,61 +86,85 @@ def physical(x: Sequence[float]) -> dict[str, float]:
 
 
 def plant_of(values: dict[str, float]) -> dict[str, Any]:
-    """The plant mapping (``base`` paper) for fitted ``values`` (:func:`physical`)."""
-    _, paper = load_plant("paper")
+    """The plant mapping (``base`` :data:`BASE_PRESET`) for fitted ``values`` (:func:`physical`)."""
     return {
-        "base": "paper",
+        "base": BASE_PRESET,
         "joint_coulomb": [values[f"joint_coulomb_{j}"] for j in (1, 2, 3)],
-        "stiffness": (paper["stiffness"] * values["stiffness_scale"]).tolist(),
         "brush_drop": values["brush_drop"],
         "load_loss": values["load_loss"],
-        "delay_steps": float(round(values["delay_steps"])),
     }
 
 
-def measure(values: dict[str, float], seed: int = 0) -> dict[str, list[float] | None]:
+def gains_of(values: dict[str, float]) -> dict[str, list[float]]:
+    """FF's and CT's PD gains for fitted ``values``: per-joint ``kp`` (4 significant digits, as
+    the controllers' defaults quote them) and the fixed :data:`KD`."""
+    return {"kp": [float(f"{values[f'kp_{j}']:.4g}") for j in (1, 2, 3)], "kd": [KD] * 3}
+
+
+def measure(
+    values: dict[str, float], seed: int = 0, change: dict[str, Any] | None = None
+) -> dict[str, list[float] | None]:
     """RMS joint error (deg) per joint of FF and CT on the fitted plant, one cycle each; None
-    for a run that terminated."""
-    kwargs = {"plant": plant_of(values)}
+    for a run that terminated.
+
+    :param change: plant parameters to override, and/or ``kd`` (an :data:`UNFITTED` entry).
+    """
+    change = dict(change or {})
+    gains = gains_of(values)
+    if "kd" in change:
+        gains["kd"] = [float(change.pop("kd"))] * 3
+    kwargs = {"plant": {**plant_of(values), **change}}
     spec = ControlSpec(dt=1e-3, v_max=np.full(3, 32.0))  # the env's period and supply
     out: dict[str, list[float] | None] = {}
     for name in TARGETS:
-        agent = make_agent(name, spec, kp=values["kp"], kd=values["kd"])
+        agent = make_agent(name, spec, **gains)
         result = run_agent(agent, ENV_ID, n_cycles=1, seed=seed, env_kwargs=kwargs, progress=False)
         out[name] = None if result.termination else list(result.cycles[-1].rms_joint_deg)
     return out
 
 
-def cost(x: Sequence[float]) -> float:
-    """Sum of squared relative residuals on Table 1's six numbers at unit-cube point ``x``."""
-    rms = measure(physical(x))
+def cost_of(rms: dict[str, list[float] | None]) -> float:
+    """Sum of squared relative residuals of measured errors ``rms`` on Table 1's six numbers."""
     total = 0.0
     for name, target in TARGETS.items():
-        if rms[name] is None:
+        got = rms[name]
+        if got is None:
             return FAILED_COST
-        total += float(np.sum(((np.asarray(rms[name]) - target) / np.asarray(target)) ** 2))
+        total += float(np.sum(((np.asarray(got) - target) / np.asarray(target)) ** 2))
     return total
+
+
+def cost(x: Sequence[float]) -> float:
+    """:func:`cost_of` at unit-cube point ``x``."""
+    return cost_of(measure(physical(x)))
+
+
+def _measure_change(args: tuple[dict[str, float], dict[str, Any]]) -> dict[str, list[float] | None]:
+    return measure(args[0], change=args[1])
 
 
 @dataclass
 class Calibration:
-    """The fit: best values, their cost, the measured errors there, and the cost per generation."""
+    """The fit: best values, their cost, the measured errors there, the cost per generation,
+    and the errors with each :data:`UNFITTED` change at the best values."""
 
     values: dict[str, float]
     cost: float
     rms: dict[str, list[float] | None]
     history: list[float]
     evaluations: int
+    sensitivity: dict[str, dict[str, list[float] | None]]
 
 
 def calibrate(
-    generations: int = 12,
-    popsize: int = 8,
+    generations: int = 30,
+    popsize: int = 10,
     seed: int = 0,
     workers: int = 2,
     report: Callable[[int, float], None] | None = None,
 ) -> Calibration:
-    """Fit :data:`PARAMETERS` to :data:`TARGETS` with CMA-ES from the middle of the bounds.
+    """Fit :data:`PARAMETERS` to :data:`TARGETS` with CMA-ES from the middle of the bounds,
+    then measure :func:`unfitted_sensitivity`'s changes at the best point.
 
     :param generations: CMA-ES iterations.
     :param popsize: candidates per generation, evaluated ``workers`` at a time in processes.
@@ -149,46 +194,78 @@ def calibrate(
             history.append(best_f)
             if report is not None:
                 report(g, best_f)
-    values = physical(best_x)
-    return Calibration(values, best_f, measure(values), history, generations * popsize)
+        values = physical(best_x)
+        changes = [{}, *UNFITTED.values()]
+        measured = list(pool.map(_measure_change, [(values, c) for c in changes]))
+    sensitivity = dict(zip(UNFITTED, measured[1:], strict=True))
+    return Calibration(values, best_f, measured[0], history, generations * popsize, sensitivity)
 
 
 def preset_document(cal: Calibration) -> dict[str, Any]:
-    """The fitted plant in the preset format, every number with its origin."""
-    doc = json.loads(preset_path("paper").read_text())
+    """The fitted plant in the preset format, every number with its origin, and the PD gains
+    chosen with it (``gains``: read by the experiments, never by the controllers)."""
+    doc = json.loads(preset_path(BASE_PRESET).read_text())
     fitted = plant_of(cal.values)
     bounds = {b.name: b for b in PARAMETERS}
-    # preset key -> the fitted parameter it comes from
-    origin = {"joint_coulomb": "joint_coulomb_1", "stiffness": "stiffness_scale",
-              "brush_drop": "brush_drop", "load_loss": "load_loss",
-              "delay_steps": "delay_steps"}  # fmt: skip
-    for key, name in origin.items():
-        b = bounds[name]
-        what = "joint_coulomb_1..3" if key == "joint_coulomb" else name
+    for key in ("joint_coulomb", "brush_drop", "load_loss"):
+        b = bounds["joint_coulomb_1" if key == "joint_coulomb" else key]
+        what = "joint_coulomb_1..3" if key == "joint_coulomb" else key
         doc["parameters"][key] = {
             **doc["parameters"][key],
             "value": fitted[key],
             "source": "fitted by crs-gym calibrate (CMA-ES) to the paper's Table 1 only, "
             f"{what} within [{b.low:g}, {b.high:g}] {b.unit}",
         }
-    doc["name"] = "calibrated"
+    gains = gains_of(cal.values)
+    kp = bounds["kp_1"]
+    doc["gains"] = {
+        "kp": gains["kp"],
+        "kd": gains["kd"],
+        "unit": "kp V/rad, kd V s/rad, per joint",
+        "source": "kp fitted by crs-gym calibrate with this plant to Table 1 only, within "
+        f"[{kp.low:g}, {kp.high:g}] V/rad; kd fixed at {KD:g} (Table 1 does not identify it)",
+    }
+    doc["fit"] = {
+        "targets": {name: list(t) for name, t in TARGETS.items()},
+        "rms": cal.rms,
+        "cost": cal.cost,
+        "evaluations": cal.evaluations,
+        "unit": "deg, RMS joint error of one figure-8 cycle at Tc 8 s, seed 0",
+    }
+    doc["name"] = "paper"
     doc["calibrated"] = True
     doc["description"] = (
-        "The paper preset with friction, compliance, dead zone, transmission loss and delay "
-        "fitted to Table 1 (FF and CT joint RMS, figure-8, Tc 8 s) by crs-gym calibrate; "
-        f"the fit also chose the PD gains kp = {cal.values['kp']:.1f} V/rad, "
-        f"kd = {cal.values['kd']:.2f} V s/rad for FF and CT. Table 2 and Figs. 2-3 held out."
+        "The literature preset with link-side friction, brush drop / dead zone and transmission "
+        "loss fitted, with FF's and CT's per-joint position gains, to Table 1 (FF and CT joint "
+        "RMS, figure-8, Tc 8 s) by crs-gym calibrate (cost "
+        f"{cal.cost:.4f}, {cal.evaluations} evaluations). Table 2 and Figs. 2-3 held out. "
+        "Per-joint values are [waist, shoulder, elbow]; motor-side quantities are at the motor "
+        "shaft (before the 100:1 gear)."
     )
     return doc
 
 
+def _rows(rms: dict[str, list[float] | None], ref: dict[str, list[float] | None]) -> str:
+    cells = []
+    for name in TARGETS:
+        got, base = rms[name], ref[name]
+        for j in range(3):
+            if got is None or base is None:
+                cells.append("terminated")
+            else:
+                cells.append(f"{got[j]:.3f} ({(got[j] - base[j]) / base[j]:+.1%})")
+    return " | ".join(cells)
+
+
 def report_markdown(cal: Calibration) -> str:
-    """The fit's report: each value with its bound, and the residual on each target."""
+    """The fit's report: each value with its bound, the residual on each target, and Table 1's
+    sensitivity to what was not fitted."""
     lines = [
         "# Calibration of the paper plant against Table 1",
         "",
-        f"CMA-ES, {cal.evaluations} evaluations; cost (sum of squared relative residuals) "
-        f"{cal.cost:.4f}. Best cost per generation: " + ", ".join(f"{c:.3f}" for c in cal.history),
+        f"CMA-ES from the {BASE_PRESET} preset, {cal.evaluations} evaluations; cost (sum of "
+        f"squared relative residuals) {cal.cost:.4f}. Best cost per generation: "
+        + ", ".join(f"{c:.3f}" for c in cal.history),
         "",
         "| parameter | value | bound | unit | meaning |",
         "|---|---|---|---|---|",
@@ -196,7 +273,8 @@ def report_markdown(cal: Calibration) -> str:
     for b in PARAMETERS:
         lines.append(f"| {b.name} | {cal.values[b.name]:.4g} | [{b.low:g}, {b.high:g}] | "
                      f"{b.unit} | {b.meaning} |")  # fmt: skip
-    lines += ["", "| controller | joint | target (deg) | fitted (deg) | residual |",
+    lines += ["", f"kd = {KD:g} V s/rad on every joint (not fitted).", "",
+              "| controller | joint | target (deg) | fitted (deg) | residual |",
               "|---|---|---|---|---|"]  # fmt: skip
     for name, target in TARGETS.items():
         rms = cal.rms[name]
@@ -204,4 +282,14 @@ def report_markdown(cal: Calibration) -> str:
             got = "terminated" if rms is None else f"{rms[j]:.3f}"
             res = "-" if rms is None else f"{(rms[j] - target[j]) / target[j]:+.1%}"
             lines.append(f"| {name.upper()} | {j + 1} | {target[j]:.2f} | {got} | {res} |")
+    lines += [
+        "",
+        "Not fitted: Table 1's errors (deg, change from the fitted row) with each effect "
+        "switched off at the fitted values.",
+        "",
+        "| change | FF 1 | FF 2 | FF 3 | CT 1 | CT 2 | CT 3 |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for label, rms in cal.sensitivity.items():
+        lines.append(f"| {label} | {_rows(rms, cal.rms)} |")
     return "\n".join(lines) + "\n"

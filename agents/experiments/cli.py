@@ -19,6 +19,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "reproduce": ("reproduce", "reproduce the paper's tables and figures (Sec. 5.3)"),
     "sweep": ("sweep", "run a grid of runs on a local pool or Ray; plot and export the results"),
     "calibrate": ("calibrate", "fit the paper plant to Table 1 (FF and CT joint errors)"),
+    "sensitivity": ("sensitivity", "the claims re-checked with one choice changed at a time"),
 }
 
 
@@ -41,3 +42,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     module = importlib.import_module(f"agents.experiments.commands.{COMMANDS[name][0]}")
     return module.main(rest)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

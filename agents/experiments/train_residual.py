@@ -91,6 +91,8 @@ class TrainConfig:
     :param Tc: period of one cycle of the reference (s).
     :param n_cycles: cycles per training episode.
     :param sensor_noise: encoder noise (counts), as in the env.
+    :param plant: the env's plant preset (``paper``, ``literature``, ``ideal``) or plant file; the
+        base controller keeps its default gains (those chosen with ``paper``).
     :param learning_starts: policy steps of uniformly random residuals before learning starts.
     :param learning_rate: Adam step size of actor and critics.
     :param batch_size: minibatch size.
@@ -121,6 +123,7 @@ class TrainConfig:
     Tc: float = 8.0
     n_cycles: int = 1
     sensor_noise: float = 1.0
+    plant: str = "paper"
     learning_starts: int = 1000
     learning_rate: float = 3e-4
     batch_size: int = 256
@@ -154,6 +157,7 @@ class TrainConfig:
             Tc=self.Tc,
             n_cycles=self.n_cycles,
             sensor_noise=self.sensor_noise,
+            plant=self.plant,
             frame_skip=1,
             normalize_action=False,
         )

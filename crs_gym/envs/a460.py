@@ -47,7 +47,10 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     The plant is simulated in PyBullet at 1 ms (the paper's control period, Sec. 5.1): the
     commanded voltages drive DC motors through 100:1 gearboxes (:mod:`crs_gym.motor`), the arm
     moves as rigid bodies plus the motors' reflected rotor inertia (:mod:`crs_gym.plant`), and
-    the controller sees only encoder readings (:mod:`crs_gym.sensors`) and the reference.
+    the controller sees only encoder readings (:mod:`crs_gym.sensors`) and the reference. By
+    default (``plant="paper"``) the drives have the effects of a harmonic-drive DC-servo arm
+    (friction, compliance, dead zone, delay, ...: :mod:`crs_gym.drivetrain`) with levels fitted
+    to the paper's Table 1; ``plant="ideal"`` is the rigid, ideal drive alone.
 
     ## Action space
     ``Box(-32, 32, (3,), float32)``: armature voltage (V) of the waist, shoulder and elbow
@@ -124,7 +127,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     | reset_noise_scale | 0.0 | uniform noise on the initial joint angles (rad) |
     | max_joint_speed | 2 pi | overspeed limit (rad/s) that terminates the episode |
     | motor | None | :class:`~crs_gym.motor.MotorParams` of the plant; the A460's by default |
-    | plant | "ideal" | drivetrain effects: ``"ideal"``, ``"paper"``, a mapping or a .json path |
+    | plant | "paper" | ``"paper"``, ``"literature"``, ``"ideal"``, a mapping or a .json path |
     | normalize_action | False | actions in [-1, 1] (fractions of the supply), for RL |
     | render_mode | None | ``"rgb_array"`` (headless) or ``"human"`` (PyBullet GUI) |
     | width, height | 480, 360 | rendered frame size (pixels) |
@@ -153,7 +156,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         reset_noise_scale: float = 0.0,
         max_joint_speed: float = 2 * np.pi,
         motor: MotorParams | None = None,
-        plant: str | os.PathLike[str] | Mapping[str, Any] = "ideal",
+        plant: str | os.PathLike[str] | Mapping[str, Any] = "paper",
         normalize_action: bool = False,
         render_mode: str | None = None,
         width: int = 480,

@@ -44,8 +44,8 @@ def _handle(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``crs-gym calibrate``."""
     parser = make_parser("calibrate", __doc__)
-    parser.add_argument("--generations", type=int, default=12, help="CMA-ES iterations")
-    parser.add_argument("--popsize", type=int, default=8, help="candidates per generation")
+    parser.add_argument("--generations", type=int, default=30, help="CMA-ES iterations")
+    parser.add_argument("--popsize", type=int, default=10, help="candidates per generation")
     parser.add_argument("--workers", type=int, default=2, help="parallel evaluation processes")
     parser.add_argument("--seed", type=int, default=0, help="CMA-ES seed")
     parser.add_argument("--out-plant", type=Path, default=Path("results/calibration/plant.json"))

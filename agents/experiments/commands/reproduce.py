@@ -3,12 +3,12 @@
     crs-gym reproduce --quick          # about a minute of runs: 1 seed, 10 cycles
     crs-gym reproduce                  # the full run: 3 seeds, 50 cycles
     crs-gym reproduce --resume         # reuse the runs an interrupted one saved
-    crs-gym reproduce --plant results/calibration/plant.json   # on another plant
+    crs-gym reproduce --plant ideal    # on another plant (a preset or a plant .json)
 
-``--plant`` (``ideal``, ``paper`` or a plant ``.json``) is every run's plant; the controllers
-keep their default gains unless ``--kp``/``--kd`` say otherwise, or the plant file records
-fitted gains (its ``gains`` entry or the calibration ``report.md`` beside it), which are then
-given to PD, FF, CT and LWPR-FF as options (``--default-gains`` keeps the defaults).
+``--plant`` (``paper``, the default, ``literature``, ``ideal`` or a plant ``.json``) is every
+run's plant. PD, FF, CT and LWPR-FF get the gains chosen with that plant (the ``gains`` entry
+of its preset or file) unless ``--kp``/``--kd`` say otherwise; ``--default-gains`` (or a plant
+without a ``gains`` entry) keeps the controllers' defaults, which are the ``paper`` preset's.
 
 Writes tables (``.md``, ``.csv``), figures (``.png``), every run's record (``runs/``), the
 babbling data (``babbling/``), ``summary.md``, ``provenance.json`` and a claim-by-claim check
@@ -24,6 +24,7 @@ import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from agents.experiments.backends import BACKENDS
 from agents.experiments.commands._common import make_parser, run_command
@@ -44,10 +45,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--babble-points", type=int, help="motor-babbling points (full: 50,000)")
     p.add_argument("--payload-kg", type=float, default=1.0, help="robustness payload (kg)")
     p.add_argument("--Tc", type=float, default=8.0, help="figure-8 period (s)")
-    p.add_argument("--plant", default="ideal", help="ideal (default), paper or a plant .json")
+    p.add_argument("--plant", default="paper", help="paper (default), literature, ideal or a .json")
     p.add_argument("--kp", type=float, help="PD/FF/CT/LWPR-FF position gain (V/rad)")
     p.add_argument("--kd", type=float, help="PD/FF/CT/LWPR-FF velocity gain (V s/rad)")
-    keep = "keep the controllers' default gains even if the plant file has fitted ones"
+    keep = "keep the controllers' default gains even if the plant names its own"
     p.add_argument("--default-gains", action="store_true", help=keep)
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes")
     p.add_argument("--backend", choices=BACKENDS, default="local", help="where the runs execute")
@@ -62,8 +63,8 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _gains(args: argparse.Namespace) -> dict[str, float] | None:
-    """``--kp``/``--kd`` when given (both), else the gains fitted with the plant file."""
+def _gains(args: argparse.Namespace) -> dict[str, Any] | None:
+    """``--kp``/``--kd`` when given (both), else the gains chosen with the plant."""
     from agents.experiments.paper.runs import plant_gains
 
     if (args.kp is None) != (args.kd is None):

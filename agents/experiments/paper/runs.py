@@ -10,7 +10,6 @@ reported with the reason.
 from __future__ import annotations
 
 import json
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,7 +21,7 @@ from agents.experiments.paper.claims import INITS
 from agents.experiments.runner import DEFAULT_ENV_ID, build_agent
 from agents.experiments.runspec import BabblingSpec, RunSpec
 from agents.residual.agent import POLICY_DIR
-from crs_gym.presets import load_plant
+from crs_gym.presets import PRESETS, load_plant, preset_path
 
 
 @dataclass(frozen=True)
@@ -38,10 +37,14 @@ class Settings:
         ``cycles // 2``.
     :param env_id: the task.
     :param env_kwargs: ``gym.make`` arguments of every run (``Tc``, ``sensor_noise``, ...).
-    :param plant: the plant of every run: a preset (``ideal``, ``paper``) or a plant JSON file,
-        passed as the env's ``plant`` argument.
-    :param gains: ``{"kp": ..., "kd": ...}`` given to PD, FF, CT and LWPR-FF as their gain
-        options; None keeps each controller's default gains.
+    :param plant: the plant of every run: a preset (``paper``, ``literature``, ``ideal``), a
+        plant JSON file or a mapping (``{"base": "paper", "stiffness": 0.0}``), passed as the
+        env's ``plant`` argument.
+    :param gains: ``{"kp": ..., "kd": ...}`` (one number or one per joint) given to PD, FF, CT
+        and LWPR-FF as their gain options; None keeps each controller's default gains (those
+        chosen with the ``paper`` preset).
+    :param lwpr_ff: further options of every LWPR-FF run (e.g. ``{"learn_from_s": 1.0}`` or
+        ``{"lwpr": {"init_D": 2.0}}``); empty: the defaults.
     """
 
     cycles: int = paper.LEARNING_CYCLES
@@ -53,8 +56,9 @@ class Settings:
     env_kwargs: dict[str, Any] = field(
         default_factory=lambda: {"Tc": paper.TC_S, "sensor_noise": 1.0}
     )
-    plant: str = "ideal"
-    gains: dict[str, float] | None = None
+    plant: str | dict[str, Any] = "paper"
+    gains: dict[str, Any] | None = None
+    lwpr_ff: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not (isinstance(self.cycles, int) and self.cycles >= 2):
@@ -84,29 +88,24 @@ class Settings:
         return self.cycles // 2
 
 
-#: A gain row of a calibration report: ``| kp | 192.5 | ...``.
-_GAIN_ROW = re.compile(r"^\|\s*(kp|kd)\s*\|\s*([0-9.eE+-]+)\s*\|", re.MULTILINE)
+def plant_gains(plant: str | dict[str, Any]) -> dict[str, Any] | None:
+    """The PD gains chosen with a plant: the ``gains`` entry (``{"kp": ..., "kd": ...}``, one
+    number or one per joint) of its preset or plant file, or None when it has none.
 
-
-def plant_gains(plant: str) -> dict[str, float] | None:
-    """The PD gains fitted with a plant file, or None (a preset, or a file without them).
-
-    Looked for in the file's ``gains`` entry (``{"kp": ..., "kd": ...}``), else in the
-    calibration report written beside it (``report.md``, rows ``| kp | value |``).
-
-    :param plant: a preset name or a plant JSON file.
+    :param plant: a preset name, a plant JSON file or a mapping (which has none).
     """
-    path = Path(plant)
-    if not plant.endswith(".json") or not path.is_file():
+    if not isinstance(plant, str):
         return None
+    if plant in PRESETS:
+        path = preset_path(plant)
+    else:
+        path = Path(plant)
+        if not plant.endswith(".json") or not path.is_file():
+            return None
     entry = json.loads(path.read_text()).get("gains")
     if isinstance(entry, dict) and {"kp", "kd"} <= set(entry):
-        return {"kp": float(entry["kp"]), "kd": float(entry["kd"])}
-    report = path.with_name("report.md")
-    if not report.is_file():
-        return None
-    found = {k: float(v) for k, v in _GAIN_ROW.findall(report.read_text())}
-    return found if set(found) == {"kp", "kd"} else None
+        return {"kp": entry["kp"], "kd": entry["kd"]}
+    return None
 
 
 @dataclass
@@ -183,7 +182,7 @@ def plan(settings: Settings, residuals: Residuals | None = None) -> list[RunSpec
                 RunSpec(
                     f"lwpr-{init}",
                     "lwpr-ff",
-                    {"init": init, **gains},
+                    {"init": init, **gains, **settings.lwpr_ff},
                     **env,
                     seed=seed,
                     cycles=settings.cycles,
@@ -194,7 +193,7 @@ def plan(settings: Settings, residuals: Residuals | None = None) -> list[RunSpec
         schedule = {settings.payload_cycle: settings.payload_kg}
         for label, agent, options in (
             ("ff-payload", "ff", dict(gains)),
-            ("lwpr-rbd-payload", "lwpr-ff", {"init": "rbd", **gains}),
+            ("lwpr-rbd-payload", "lwpr-ff", {"init": "rbd", **gains, **settings.lwpr_ff}),
         ):
             specs.append(
                 RunSpec(

@@ -24,6 +24,14 @@ README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
 TASK_NAMES = {"crs_gym/A460Figure8-v0": "figure-8", "crs_gym/A460Circle-v0": "circle"}
 
 
+def _gain_text(value: float | list[float]) -> str:
+    """A gain, one number or one per joint (``150 / 250 / 100``)."""
+    values = value if isinstance(value, list) else [value]
+    if len(set(values)) == 1:
+        return f"{values[0]:.4g}"
+    return " / ".join(f"{v:.4g}" for v in values)
+
+
 def summary_markdown(
     settings: Settings,
     tables: dict[str, Table],
@@ -62,7 +70,8 @@ def summary_markdown(
     )
     gains = settings.gains
     plant = f"Plant: `{settings.plant}`; controller gains: " + (
-        f"kp = {gains['kp']:g} V/rad, kd = {gains['kd']:g} V s/rad given to PD, FF, CT "
+        f"kp = {_gain_text(gains['kp'])} V/rad, kd = {_gain_text(gains['kd'])} V s/rad given "
+        "to PD, FF, CT "
         "and LWPR-FF as options."
         if gains
         else "each controller's defaults."

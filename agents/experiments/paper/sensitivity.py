@@ -1,0 +1,282 @@
+"""What the claims depend on: every claim of Sec. 5.3 re-checked with one choice changed.
+
+The paper leaves some choices unstated (the prior's strength, ``init_D``, whether the model
+learns during the lead-in), the task has free sizes (Tc, the figure-8's size, the encoder
+noise), and the plant's effects are this project's model of the real arm. :data:`VARIANTS`
+changes one of them at a time from the defaults; each variant runs the reproduction's PD, FF,
+CT and LWPR-FF runs (:func:`agents.experiments.paper.runs.plan`, without the payload and
+residual runs) in one sweep, and :func:`agents.experiments.paper.claims.claims` checks every
+claim on each. The result is claim x variant -> holds / fails with its margin
+(:func:`sensitivity_table`, :func:`sensitivity_figure`), so a reader sees which outcome comes
+from the arm and which from an unstated choice. The defaults themselves stay as they are.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from agents.experiments.paper.claims import Claim, claims
+from agents.experiments.paper.records import collect
+from agents.experiments.paper.runs import Settings, plan
+from agents.experiments.paper.tables import Table
+from agents.experiments.plotting import save_figure
+from agents.experiments.runspec import RunSpec, digest
+from agents.experiments.sweep import RunRecord, run_sweep
+from crs_gym.presets import PRESETS
+
+#: Separates a variant's name from a run's label in the sweep (``tc-6~lwpr-rbd``).
+SEP = "~"
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One change from the defaults.
+
+    :param name: file-safe name (``tc-6``).
+    :param group: ``baseline``, ``learner`` (an unstated LWPR-FF choice), ``task`` or
+        ``plant`` (one effect of the plant switched off).
+    :param meaning: what changes, and the default it replaces.
+    :param env_kwargs: ``gym.make`` arguments over the experiment's.
+    :param plant: plant parameters over the experiment's preset.
+    :param lwpr_ff: LWPR-FF options (:attr:`Settings.lwpr_ff`).
+    """
+
+    name: str
+    group: str
+    meaning: str
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    plant: dict[str, Any] = field(default_factory=dict)
+    lwpr_ff: dict[str, Any] = field(default_factory=dict)
+
+
+def _off(name: str, meaning: str, **plant: float) -> Variant:
+    return Variant(name, "plant", meaning, plant=plant)
+
+
+#: The variants, the defaults first.
+VARIANTS: tuple[Variant, ...] = (
+    Variant("default", "baseline", "the defaults"),
+    Variant(
+        "prior-weight-5",
+        "learner",
+        "a prior RF counts as 5 pseudo-points (default 2 n_in + 1 = 19)",
+        lwpr_ff={"lwpr": {"prior_weight": 5.0}},
+    ),
+    Variant(
+        "prior-weight-200",
+        "learner",
+        "a prior RF counts as 200 pseudo-points (default 19)",
+        lwpr_ff={"lwpr": {"prior_weight": 200.0}},
+    ),
+    Variant(
+        "init-D-2",
+        "learner",
+        "init_D 2: wider new RFs (default 4)",
+        lwpr_ff={"lwpr": {"init_D": 2.0}},
+    ),
+    Variant(
+        "init-D-8",
+        "learner",
+        "init_D 8: narrower new RFs (default 4)",
+        lwpr_ff={"lwpr": {"init_D": 8.0}},
+    ),
+    Variant(
+        "no-lead-in-learning",
+        "learner",
+        "learning starts at cycle 0 (default: during the 1 s lead-in too)",
+        lwpr_ff={"learn_from_s": 1.0},
+    ),
+    Variant("tc-6", "task", "Tc 6 s (default 8)", env_kwargs={"Tc": 6.0}),
+    Variant("tc-12", "task", "Tc 12 s (default 8)", env_kwargs={"Tc": 12.0}),
+    Variant(
+        "small-figure-8",
+        "task",
+        "figure-8 half-widths 0.07 m (default 0.10)",
+        env_kwargs={"path_params": {"a": 0.07, "b": 0.07}},
+    ),
+    Variant(
+        "noise-0",
+        "task",
+        "encoder quantisation only (default noise 1 count)",
+        env_kwargs={"sensor_noise": 0.0},
+    ),
+    Variant(
+        "noise-3", "task", "encoder noise 3 counts (default 1)", env_kwargs={"sensor_noise": 3.0}
+    ),
+    _off("rigid", "rigid joints, link-side encoders (no flexspline)", stiffness=0.0),
+    _off("no-lugre", "tanh Coulomb friction instead of LuGre/Stribeck", lugre_sigma0=0.0),
+    _off("no-ripple", "no wave-generator ripple", ripple_amplitude=0.0),
+    _off("no-delay", "no compute delay", delay_steps=0.0),
+    _off("ideal-amplifier", "no amplifier lag or gain error", amp_bandwidth=0.0, gain_error=0.0),
+    _off("no-thermal", "no winding heating", temp_coeff=0.0),
+    _off("no-brush-drop", "no brush drop / dead zone", brush_drop=0.0),
+    _off("no-link-friction", "no link-side Coulomb friction", joint_coulomb=0.0),
+    _off("no-load-loss", "no load-dependent transmission loss", load_loss=0.0),
+)
+
+
+def variant_settings(base: Settings, variant: Variant) -> Settings:
+    """``base`` with ``variant``'s changes.
+
+    :raises ValueError: for a plant change on a plant that is not a preset.
+    """
+    plant: str | dict[str, Any] = base.plant
+    if variant.plant:
+        if not (isinstance(base.plant, str) and base.plant in PRESETS):
+            raise ValueError(f"plant variants need a preset plant ({list(PRESETS)}), "
+                             f"not {base.plant!r}")  # fmt: skip
+        plant = {"base": base.plant, **variant.plant}
+    return replace(
+        base,
+        env_kwargs={**base.env_kwargs, **variant.env_kwargs},
+        plant=plant,
+        lwpr_ff={**base.lwpr_ff, **variant.lwpr_ff},
+    )
+
+
+@dataclass
+class SensitivityPlan:
+    """The sweep of a sensitivity study.
+
+    :param specs: every distinct run, labelled ``<variant>~<run label>`` by the first variant
+        that needs it; a run a later variant does not change (e.g. PD under a learner variant)
+        is run once and shared.
+    :param members: variant name -> (run label, label of the sweep run that stands for it).
+    """
+
+    specs: list[RunSpec]
+    members: dict[str, list[tuple[str, str]]]
+
+
+def sensitivity_plan(base: Settings, variants: Sequence[Variant] = VARIANTS) -> SensitivityPlan:
+    """Every run of every variant (no payload or residual runs, no traces), each distinct run
+    once."""
+    names = [v.name for v in variants]
+    if len(set(names)) != len(names) or any(SEP in n for n in names):
+        raise ValueError(f"variant names must be distinct and free of {SEP!r}: {names}")
+    specs: list[RunSpec] = []
+    members: dict[str, list[tuple[str, str]]] = {}
+    first: dict[str, str] = {}  # digest of a run's description -> its sweep label
+    for variant in variants:
+        members[variant.name] = []
+        for spec in plan(variant_settings(base, variant)):
+            if spec.label.endswith("-payload"):
+                continue
+            spec = replace(spec, trace_cycles=())
+            key = digest(spec.description())
+            if key not in first:
+                first[key] = f"{variant.name}{SEP}{spec.label}"
+                specs.append(replace(spec, label=first[key]))
+            members[variant.name].append((spec.label, first[key]))
+    return SensitivityPlan(specs, members)
+
+
+def claims_by_variant(
+    records: list[RunRecord], members: dict[str, list[tuple[str, str]]]
+) -> dict[str, list[Claim]]:
+    """The claims checked on each variant's runs (``members`` of a :class:`SensitivityPlan`)."""
+    by_label: dict[str, list[RunRecord]] = defaultdict(list)
+    for record in records:
+        by_label[record.spec.label].append(record)
+    checked = {}
+    for name, runs in members.items():
+        group = [
+            replace(r, spec=replace(r.spec, label=label))
+            for label, sweep_label in runs
+            for r in by_label[sweep_label]
+        ]
+        checked[name] = claims(collect(group))
+    return checked
+
+
+def _cell(c: Claim) -> str:
+    unit = "" if c.unit == "ratio" else f" {c.unit}"
+    return ("yes " if c.holds else "**no** ") + f"{c.margin:+.3g}{unit}"
+
+
+def sensitivity_table(checked: dict[str, list[Claim]], variants: Sequence[Variant]) -> Table:
+    """Claims as rows, variants as columns: ``yes +0.12 deg`` / ``**no** -0.05 mm``."""
+    names = [v.name for v in variants if v.name in checked]
+    first = checked[names[0]]
+    rows = []
+    for i, c in enumerate(first):
+        rows.append([c.claim, *(_cell(checked[n][i]) for n in names)])
+    held = [str(sum(c.holds for c in checked[n])) for n in names]
+    rows.append([f"claims that hold (of {len(first)})", *held])
+    return Table(["claim", *names], rows)
+
+
+def variants_table(variants: Sequence[Variant]) -> Table:
+    """The variants: name, group and what changes."""
+    return Table(["variant", "group", "change"], [[v.name, v.group, v.meaning] for v in variants])
+
+
+def flips(checked: dict[str, list[Claim]], baseline: str = "default") -> dict[str, list[str]]:
+    """Claim -> the variants under which its outcome differs from ``baseline``'s."""
+    out: dict[str, list[str]] = {}
+    for i, c in enumerate(checked[baseline]):
+        changed = [n for n, cs in checked.items() if n != baseline and cs[i].holds != c.holds]
+        if changed:
+            out[c.claim] = changed
+    return out
+
+
+def sensitivity_figure(
+    checked: dict[str, list[Claim]], variants: Sequence[Variant], path: Path
+) -> Path:
+    """Claim x variant grid: green holds, red fails, the margin written in each cell (its unit
+    is the claim's: deg, mm or a ratio)."""
+    names = [v.name for v in variants if v.name in checked]
+    first = checked[names[0]]
+    holds = np.array([[checked[n][i].holds for n in names] for i in range(len(first))])
+    fig, ax = plt.subplots(figsize=(6.0 + 0.55 * len(names), 1.6 + 0.34 * len(first)))
+    ax.imshow(holds, cmap=matplotlib.colors.ListedColormap(["#e8a0a0", "#a0d8a0"]),
+              vmin=0, vmax=1, aspect="auto")  # fmt: skip
+    for i in range(len(first)):
+        for j, n in enumerate(names):
+            ax.text(j, i, f"{checked[n][i].margin:+.2g}", ha="center", va="center", fontsize=6)
+    ax.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=7)
+    labels = [c.claim if len(c.claim) < 70 else c.claim[:67] + "..." for c in first]
+    ax.set_yticks(range(len(first)), labels, fontsize=7)
+    ax.set_title("Claims (rows) under one change each (columns): green holds, red fails; "
+                 "margin in the claim's unit", fontsize=8)  # fmt: skip
+    return save_figure(fig, path)
+
+
+def run_sensitivity(
+    base: Settings,
+    out: Path,
+    variants: Sequence[Variant] = VARIANTS,
+    workers: int = 2,
+    backend: str = "local",
+    address: str | None = None,
+    resume: bool = False,
+) -> dict[str, list[Claim]]:
+    """Run every variant's runs in one sweep into ``out`` and write ``sensitivity.md/.csv``,
+    ``variants.md/.csv`` and ``sensitivity.png``.
+
+    :return: variant name -> its checked claims.
+    :raises RuntimeError: naming the runs that failed, after the rest finished and were saved.
+    """
+    study = sensitivity_plan(base, variants)
+    sweep = run_sweep(study.specs, out, backend, workers, address, resume=resume, store=False)
+    if sweep.failures:
+        raise RuntimeError(
+            f"{len(sweep.failures)} of {len(study.specs)} runs failed:\n"
+            + "\n".join(sweep.failures)
+        )
+    checked = claims_by_variant(sweep.records, study.members)
+    sensitivity_table(checked, variants).write(out / "sensitivity")
+    variants_table(variants).write(out / "variants")
+    sensitivity_figure(checked, variants, out / "sensitivity.png")
+    return checked
