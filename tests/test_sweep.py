@@ -171,13 +171,18 @@ def test_the_ray_backend_gives_the_same_results(local, tmp_path) -> None:
     assert _metrics(result.records) == _metrics(reference.records)
 
 
-def test_failures_are_reported_per_run_after_the_rest(tmp_path) -> None:
+@pytest.mark.parametrize("backend", ["local", "ray"])
+def test_failures_are_reported_per_run_after_the_rest(backend, tmp_path) -> None:
+    if backend == "ray":
+        pytest.importorskip("ray", reason="the ray backend needs the scale extra (ray)")
     specs = [
+        RunSpec("good", "pd", {}, env_kwargs=FAST, seed=1),
         RunSpec("bad", "pd", {"gain": 1.0}, env_kwargs=FAST),
         RunSpec("good", "pd", {}, env_kwargs=FAST),
     ]
-    result = run_sweep(specs, tmp_path, workers=1, progress=False)
-    assert [r.spec.name for r in result.records] == ["good_seed0"]
+    result = run_sweep(specs, tmp_path, backend, workers=1, progress=False)
+    assert [r.spec.name for r in result.records] == ["good_seed1", "good_seed0"]
+    assert len(result.finished_s) == 2 and result.finished_s == sorted(result.finished_s)
     assert len(result.failures) == 1
     assert result.failures[0].startswith("bad_seed0: ValueError: unknown option(s) ['gain']")
 

@@ -2,10 +2,12 @@
 
 Both run the same picklable ``fn(task)`` on each task (:class:`Executor`) and hand back
 ``(tag, value, error)`` as each finishes, so the caller saves results as they stream in,
-submits the tasks that waited for them, and reports failures after the rest. ``local`` needs
-nothing beyond the standard library (1 worker: in this process); ``ray`` (the ``scale``
-extra) submits each task as a Ray task of 1 CPU, to a running cluster with ``address``
-(``"auto"`` or ``"HOST:PORT"``) or to a local one started for the sweep.
+submits the tasks that waited for them, and reports failures after the rest. Each worker
+process runs ``warm()`` once before its first task and then runs many tasks. ``local`` needs
+nothing beyond the standard library (1 worker: in this process); ``ray`` (the ``scale`` extra)
+runs the tasks on a pool of long-lived actors of 1 CPU each
+(:mod:`agents.experiments.ray_pool`), on a running cluster with ``address`` (``"auto"`` or
+``"HOST:PORT"``) or on a local instance started for the sweep.
 """
 
 from __future__ import annotations
@@ -15,9 +17,12 @@ import os
 from collections.abc import Callable, Hashable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import agents
+
+if TYPE_CHECKING:
+    from agents.experiments.ray_pool import RayPool
 
 BACKENDS = ("local", "ray")
 #: Ray's setting of its workers' scheduling priority (read by the raylet it starts).
@@ -52,8 +57,11 @@ class Executor:
 
     :param fn: a module-level function (it is pickled to the workers).
     :param backend: ``"local"`` or ``"ray"``.
-    :param workers: local processes (1: in this process), or the CPUs of a local Ray instance.
+    :param workers: local processes (1: in this process), or the actors on a local Ray
+        instance (of as many CPUs); on a running cluster, one actor per CPU it has.
     :param address: a running Ray cluster (``"auto"``, ``"HOST:PORT"``); None starts one.
+    :param warm: a module-level function every worker runs once before its first task (the
+        imports the tasks need), or None.
     """
 
     def __init__(
@@ -62,26 +70,37 @@ class Executor:
         backend: str = "local",
         workers: int = 1,
         address: str | None = None,
+        warm: Callable[[], None] | None = None,
     ) -> None:
         check_backend(backend, workers, address)
         self.fn, self.backend, self.workers, self.address = fn, backend, workers, address
+        self.warm = warm
         self._queue: list[tuple[Hashable, Any]] = []  # in-process: not yet run
         self._futures: dict[Any, Hashable] = {}
         self._pool: ProcessPoolExecutor | None = None
-        self._remote: Any = None
+        self._ray: RayPool | None = None
         self._started_ray = False
 
     def __enter__(self) -> Executor:
         if self.backend == "ray":
-            self._remote, self._started_ray = _ray_remote(self.fn, self.workers, self.address)
+            from agents.experiments.ray_pool import RayPool
+
+            self._started_ray = start_ray(self.workers, self.address)
+            self._ray = RayPool(self.fn, self.warm, ray_pool_size(self.workers, self.address))
         elif self.workers > 1:
             context = multiprocessing.get_context("spawn")
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context)
+            self._pool = ProcessPoolExecutor(
+                max_workers=self.workers, mp_context=context, initializer=self.warm
+            )
+        elif self.warm is not None:
+            self.warm()
         return self
 
     def __exit__(self, *exc: object) -> None:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
+        if self._ray is not None:
+            self._ray.shutdown()
         if self._started_ray:
             import ray
 
@@ -90,12 +109,14 @@ class Executor:
     @property
     def pending(self) -> int:
         """Tasks submitted and not yet returned by :meth:`wait_one`."""
+        if self._ray is not None:
+            return self._ray.pending
         return len(self._queue) + len(self._futures)
 
     def submit(self, tag: Hashable, task: Any) -> None:
         """Start ``fn(task)`` (in-process: queue it); its outcome comes back under ``tag``."""
-        if self._remote is not None:
-            self._futures[self._remote.remote(task)] = tag
+        if self._ray is not None:
+            self._ray.submit(tag, task)
         elif self._pool is not None:
             self._futures[self._pool.submit(self.fn, task)] = tag
         else:
@@ -103,6 +124,8 @@ class Executor:
 
     def wait_one(self) -> Outcome:
         """Block until a task finishes; its ``(tag, value, error)``."""
+        if self._ray is not None:
+            return self._ray.wait_one()
         if self._queue:
             tag, task = self._queue.pop(0)
             try:
@@ -111,25 +134,11 @@ class Executor:
                 return tag, None, err
         if not self._futures:
             raise RuntimeError("wait_one() with no task pending")
-        if self._remote is not None:
-            return self._wait_ray()
         done, _ = wait(self._futures, return_when=FIRST_COMPLETED)
         future = next(iter(done))
         tag = self._futures.pop(future)
         error = future.exception()
         return tag, None if error else future.result(), error
-
-    def _wait_ray(self) -> Outcome:
-        import ray
-
-        (ref,), _ = ray.wait(list(self._futures), num_returns=1)
-        tag = self._futures.pop(ref)
-        try:
-            return tag, ray.get(ref), None
-        except ray.exceptions.RayTaskError as err:
-            return tag, None, err.cause if err.cause is not None else err
-        except ray.exceptions.RayError as err:
-            return tag, None, err
 
 
 def _code_root() -> str:
@@ -142,7 +151,10 @@ def start_ray(workers: int, address: str | None = None) -> bool:
     Ray is running in this process already; True when this call started it.
 
     Ray's workers get this checkout first on their ``PYTHONPATH``, so they run the driver's
-    code (each task checks it against the driver's code version). A local instance runs its
+    code (each task checks it against the driver's code version): a local instance inherits it
+    from this process's environment when it starts, which lets the worker processes Ray starts
+    ahead become the sweep's actors (a ``runtime_env`` would make Ray start new ones, about 1 s
+    more), and on a running cluster it is the job's ``runtime_env``. A local instance runs its
     workers at normal priority (``RAY_worker_niceness=0`` unless set): Ray's default of 15
     starves them on a machine shared with other programs, which the local pool does not.
     """
@@ -150,23 +162,29 @@ def start_ray(workers: int, address: str | None = None) -> bool:
 
     if ray.is_initialized():
         return False
-    if address is None:
-        os.environ.setdefault(WORKER_NICENESS, "0")
     path = os.pathsep.join(p for p in (_code_root(), os.environ.get("PYTHONPATH")) if p)
-    options: dict[str, Any] = {
-        "runtime_env": {"env_vars": {"PYTHONPATH": path}},
-        "log_to_driver": False,
-    }
-    if address is None:
-        ray.init(num_cpus=workers, include_dashboard=False, **options)
-    else:
-        ray.init(address=address, **options)
+    if address is not None:
+        runtime_env = {"env_vars": {"PYTHONPATH": path}}
+        ray.init(address=address, runtime_env=runtime_env, log_to_driver=False)
+        return True
+    os.environ.setdefault(WORKER_NICENESS, "0")
+    saved = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = path
+    try:
+        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    finally:
+        if saved is None:
+            del os.environ["PYTHONPATH"]
+        else:
+            os.environ["PYTHONPATH"] = saved
     return True
 
 
-def _ray_remote(fn: Callable[[Any], Any], workers: int, address: str | None) -> tuple[Any, bool]:
-    """``fn`` as a Ray remote function of 1 CPU, and whether Ray was started here."""
+def ray_pool_size(workers: int, address: str | None) -> int:
+    """Actors of a sweep on Ray: ``workers`` on a local instance; on a running cluster
+    (``address``), one per CPU the cluster has when the sweep starts."""
+    if address is None:
+        return workers
     import ray
 
-    started = start_ray(workers, address)
-    return ray.remote(num_cpus=1, max_retries=0)(fn), started
+    return max(1, int(ray.cluster_resources().get("CPU", 1)))

@@ -71,12 +71,15 @@ class SweepResult:
     :param failures: one line per failed run (name, error), after the rest finished.
     :param corrupt: one line per record that could not be read and was rerun (path, error).
     :param wall_time_s: duration of the sweep (s).
+    :param finished_s: when each run that ran here finished (s from the sweep's start), in the
+        order they finished (not reused runs, not failed ones).
     """
 
     records: list[RunRecord]
     failures: list[str] = field(default_factory=list)
     corrupt: list[str] = field(default_factory=list)
     wall_time_s: float = 0.0
+    finished_s: list[float] = field(default_factory=list)
 
     @property
     def reused(self) -> int:
@@ -90,6 +93,15 @@ def _task(task: tuple[Any, ...]) -> Any:
     if kind == "babbling":
         return collect_babbling_file(*args)
     return execute(*args)
+
+
+def warm_up() -> None:
+    """What every worker loads once, before its first task: the env module (PyBullet) and every
+    agent (SciPy's filters, the LWPR library, compiled code from numba's cache)."""
+    import crs_gym.envs  # noqa: F401
+    from agents.base import agent_names
+
+    agent_names()
 
 
 def record_path(out: Path, spec: RunSpec) -> Path:
@@ -275,7 +287,7 @@ def run_sweep(
         bar.refresh()
 
     try:
-        with backends.Executor(_task, backend, workers, address) as executor:
+        with backends.Executor(_task, backend, workers, address, warm_up) as executor:
             for bkey, bspec in collect.items():
                 path = babbling_path(sweep.out, bspec)
                 executor.submit(("babbling", bkey), ("babbling", bspec, path, code))
@@ -302,6 +314,7 @@ def run_sweep(
                     continue
                 options, key = sweep.todo[tag]
                 sweep.finish(tag, RunRecord(spec, key, value["run"], value["trace"]), options)
+                sweep.result.finished_s.append(time.perf_counter() - start)
     finally:
         bar.close()
     sweep.result.records = [sweep.done[i] for i in sorted(sweep.done)]

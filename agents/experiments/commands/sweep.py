@@ -6,7 +6,7 @@
     crs-gym sweep plot runs/tc --kind cycles --group label --out cycles.png
     crs-gym sweep plot runs/tc --kind heatmap --x env.Tc --y opt.init --out final.png
     crs-gym sweep export runs/tc --csv results.csv
-    crs-gym sweep bench --runs 24      # backends x 1, 2 workers; a plan for a 500-run study
+    crs-gym sweep bench --runs 24      # backends x 1, 2 workers; plan a sensitivity study
 
 The sweep file's fields are described in :mod:`agents.experiments.sweepfile`; the results
 store (one Parquet file per run, ``load_results`` in Python) in :mod:`agents.experiments.store`.
@@ -67,9 +67,10 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="time the backends with 1 and 2 workers; plan a study")
     bench.add_argument("--runs", type=int, default=24, help="runs per timed sweep")
     bench.add_argument("--rounds", type=int, default=2, help="alternating rounds (fastest kept)")
-    bench.add_argument("--study-runs", type=int, default=500, help="the planned study's runs")
-    bench.add_argument("--study-cycles", type=int, default=20, help="its cycles per run")
-    bench.add_argument("--study-tc", type=float, default=8.0, help="its Tc (s)")
+    bench.add_argument("--tc", type=float, default=8.0, help="the runs' Tc (s; 2 cycles each)")
+    bench.add_argument(
+        "--study-settings", type=int, default=30, help="settings of the planned study"
+    )
     bench.add_argument("--cluster-cores", type=int, default=64, help="the cluster's CPUs")
     bench.add_argument(
         "--out",
@@ -148,14 +149,17 @@ def _bench(args: argparse.Namespace) -> int:
     from agents.experiments import sweep_bench
 
     out = check_output_path(args.out)
+    for name in ("study_settings", "cluster_cores"):
+        if getattr(args, name) < 1:
+            flag = "--" + name.replace("_", "-")
+            raise ValueError(f"{flag} {getattr(args, name)} must be >= 1")
+    tasks = sweep_bench.paper_plan_seconds()
     try:
-        result = sweep_bench.benchmark(args.runs, args.rounds)
+        result = sweep_bench.benchmark(args.runs, args.rounds, tc=args.tc)
     except RuntimeError as err:
         print(f"crs-gym sweep bench: {err}", file=sys.stderr)
         return 1
-    plan = sweep_bench.study_plan(
-        result, args.study_runs, args.study_cycles, args.study_tc, args.cluster_cores
-    )
+    plan = sweep_bench.study_plan(result, tasks, args.study_settings, args.cluster_cores)
     atomic_write_json(out, {**result, "study_plan": plan})
     text = sweep_bench.markdown(result, plan)
     atomic_write_text(out.with_suffix(".md"), text)
