@@ -8,7 +8,7 @@ import os
 
 import pytest
 
-from agents.experiments.backends import Executor
+from agents.experiments.backends import Executor, idle_between_tasks
 from agents.experiments.sweep_bench import steady_split, study_plan
 
 #: Times :func:`_warm` ran in this process.
@@ -133,3 +133,25 @@ def test_the_study_plan_prices_every_task_from_the_measured_costs() -> None:
     assert plan["cluster_h"] == pytest.approx(expected_cluster / 3600)
     with pytest.raises(ValueError, match="settings=0 must be an int >= 1"):
         study_plan(result, [10.0], settings=0)
+
+
+def test_idle_time_is_read_per_worker_between_its_tasks() -> None:
+    spans = [
+        ("a", 1, 0.0, 1.0),
+        ("a", 2, 0.0, 2.0),
+        ("a", 1, 1.25, 2.0),
+        ("b", 1, 5.0, 6.0),  # another host's process 1: not the same worker
+        ("a", 2, 2.5, 3.0),
+    ]
+    assert sorted(idle_between_tasks(spans)) == [0.25, 0.5]
+
+
+def test_the_executor_records_where_each_task_ran() -> None:
+    with Executor(_task, "local", workers=2) as executor:
+        for x in range(4):
+            executor.submit(x, ("square", x))
+        out = _drain(executor)
+    assert len(executor.spans) == 4
+    assert {pid for _, pid, _, _ in executor.spans} == {value[0] for value, _ in out.values()}
+    assert all(start <= end for _, _, start, end in executor.spans)
+    assert all(gap >= 0 for gap in idle_between_tasks(executor.spans))

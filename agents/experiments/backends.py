@@ -12,8 +12,11 @@ runs the tasks on a pool of long-lived actors of 1 CPU each
 
 from __future__ import annotations
 
+import itertools
 import multiprocessing
 import os
+import socket
+import time
 from collections.abc import Callable, Hashable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
@@ -28,6 +31,8 @@ BACKENDS = ("local", "ray")
 #: Ray's setting of its workers' scheduling priority (read by the raylet it starts).
 WORKER_NICENESS = "RAY_worker_niceness"
 Outcome = tuple[Hashable, Any, BaseException | None]
+#: Where and when a task ran: host, process id, start and end (s, wall clock).
+Span = tuple[str, int, float, float]
 
 
 def check_backend(backend: str, workers: int, address: str | None) -> None:
@@ -53,7 +58,8 @@ class Executor:
 
     Use as a context manager: :meth:`submit` tasks under a tag, then :meth:`wait_one` returns
     ``(tag, value, error)`` of the next task to finish (``error`` None on success) while
-    :attr:`pending` is non-zero.
+    :attr:`pending` is non-zero. :attr:`spans` holds where and when each task that succeeded
+    ran (:func:`idle_between_tasks` reads the backend's own time per task from them).
 
     :param fn: a module-level function (it is pickled to the workers).
     :param backend: ``"local"`` or ``"ray"``.
@@ -75,6 +81,8 @@ class Executor:
         check_backend(backend, workers, address)
         self.fn, self.backend, self.workers, self.address = fn, backend, workers, address
         self.warm = warm
+        self.spans: list[Span] = []
+        self._call = _Timed(fn)
         self._queue: list[tuple[Hashable, Any]] = []  # in-process: not yet run
         self._futures: dict[Any, Hashable] = {}
         self._pool: ProcessPoolExecutor | None = None
@@ -86,7 +94,7 @@ class Executor:
             from agents.experiments.ray_pool import RayPool
 
             self._started_ray = start_ray(self.workers, self.address)
-            self._ray = RayPool(self.fn, self.warm, ray_pool_size(self.workers, self.address))
+            self._ray = RayPool(self._call, self.warm, ray_pool_size(self.workers, self.address))
         elif self.workers > 1:
             context = multiprocessing.get_context("spawn")
             self._pool = ProcessPoolExecutor(
@@ -118,18 +126,26 @@ class Executor:
         if self._ray is not None:
             self._ray.submit(tag, task)
         elif self._pool is not None:
-            self._futures[self._pool.submit(self.fn, task)] = tag
+            self._futures[self._pool.submit(self._call, task)] = tag
         else:
             self._queue.append((tag, task))
 
     def wait_one(self) -> Outcome:
         """Block until a task finishes; its ``(tag, value, error)``."""
+        tag, value, error = self._next()
+        if error is not None:
+            return tag, None, error
+        value, span = value
+        self.spans.append(span)
+        return tag, value, None
+
+    def _next(self) -> Outcome:
         if self._ray is not None:
             return self._ray.wait_one()
         if self._queue:
             tag, task = self._queue.pop(0)
             try:
-                return tag, self.fn(task), None
+                return tag, self._call(task), None
             except Exception as err:  # reported per task by the caller
                 return tag, None, err
         if not self._futures:
@@ -139,6 +155,32 @@ class Executor:
         tag = self._futures.pop(future)
         error = future.exception()
         return tag, None if error else future.result(), error
+
+
+class _Timed:
+    """``fn(task)`` with where and when it ran: ``(value, span)`` (:data:`Span`)."""
+
+    def __init__(self, fn: Callable[[Any], Any]) -> None:
+        self.fn = fn
+
+    def __call__(self, task: Any) -> tuple[Any, Span]:
+        start = time.time()
+        value = self.fn(task)
+        return value, (socket.gethostname(), os.getpid(), start, time.time())
+
+
+def idle_between_tasks(spans: list[Span]) -> list[float]:
+    """Each worker's idle time between one task's end and its next task's start (s): what a
+    backend adds to every task after the first on a worker (results sent back, the next task
+    sent out), as the workers' own clocks see it."""
+    by_worker: dict[tuple[str, int], list[tuple[float, float]]] = {}
+    for host, pid, start, end in spans:
+        by_worker.setdefault((host, pid), []).append((start, end))
+    gaps = []
+    for times in by_worker.values():
+        times.sort()
+        gaps += [nxt[0] - prev[1] for prev, nxt in itertools.pairwise(times)]
+    return gaps
 
 
 def _code_root() -> str:

@@ -73,6 +73,8 @@ class SweepResult:
     :param wall_time_s: duration of the sweep (s).
     :param finished_s: when each run that ran here finished (s from the sweep's start), in the
         order they finished (not reused runs, not failed ones).
+    :param spans: where and when each task that succeeded ran
+        (:data:`agents.experiments.backends.Span`), babbling collections included.
     """
 
     records: list[RunRecord]
@@ -80,6 +82,7 @@ class SweepResult:
     corrupt: list[str] = field(default_factory=list)
     wall_time_s: float = 0.0
     finished_s: list[float] = field(default_factory=list)
+    spans: list[backends.Span] = field(default_factory=list)
 
     @property
     def reused(self) -> int:
@@ -315,6 +318,7 @@ def run_sweep(
                 options, key = sweep.todo[tag]
                 sweep.finish(tag, RunRecord(spec, key, value["run"], value["trace"]), options)
                 sweep.result.finished_s.append(time.perf_counter() - start)
+            sweep.result.spans = executor.spans
     finally:
         bar.close()
     sweep.result.records = [sweep.done[i] for i in sorted(sweep.done)]

@@ -9,11 +9,13 @@ when each run finished, its two parts (:func:`steady_split`)::
 
 ``per_run`` is the steady cost of a run once the workers are up (the run, its env and agent,
 saving its record, the backend's dispatch); ``fixed`` is what a sweep pays once (worker
-processes, their imports, numba's cache, the first runs' extra). The configurations
-alternate in rounds and each keeps its fastest round, so bursts of load from other programs
-on the machine hit all of them alike. Derived: the speed-up of 2
-workers over 1 per backend, and Ray's overhead against the local pool at the same worker
-count, per run in the steady state and over the whole sweep::
+processes, their imports, numba's cache, the first runs' extra). The backend's own cost per
+run is also read directly: each worker's idle time between the end of one run and the start
+of its next (results sent back, the next run sent out), from the workers' clocks. The
+configurations alternate in rounds and each keeps its fastest round, so bursts of load from
+other programs on the machine hit all of them alike. Derived: the speed-up of 2 workers over
+1 per backend, and Ray's overhead against the local pool at the same worker count: per run
+from the idle times, from the steady per-run costs, and over the whole sweep::
 
     overhead per run (whole sweep) = (T_ray - T_local) * workers / runs
 
@@ -32,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.experiments.backends import start_ray
+from agents.experiments.backends import idle_between_tasks, start_ray
 from agents.experiments.provenance import machine, provenance
 from agents.experiments.runspec import RunSpec
 from agents.experiments.sweep import run_sweep
@@ -58,6 +60,8 @@ class Timing:
     :param startup_s: Ray's ``ray.init`` (s; 0 for local).
     :param per_run_s: steady cost of a run (s of one worker), :func:`steady_split`.
     :param fixed_s: what the sweep paid once (s), :func:`steady_split`.
+    :param idle_s: a worker's mean idle time between two runs (s): the backend's own cost per
+        run (:func:`agents.experiments.backends.idle_between_tasks`).
     """
 
     backend: str
@@ -67,6 +71,7 @@ class Timing:
     startup_s: float
     per_run_s: float
     fixed_s: float
+    idle_s: float
 
 
 def bench_specs(n_runs: int, tc: float = BENCH_TC) -> list[RunSpec]:
@@ -118,7 +123,8 @@ def _time_one(backend: str, workers: int, specs: list[RunSpec]) -> Timing:
         raise RuntimeError("benchmark runs failed:\n" + "\n".join(result.failures))
     run_s = float(np.mean([r.run["wall_time_s"] for r in result.records]))
     per_run, fixed = steady_split(result.finished_s, result.wall_time_s, workers)
-    return Timing(backend, workers, wall, run_s, startup, per_run, fixed)
+    idle = float(np.mean(idle_between_tasks(result.spans)))
+    return Timing(backend, workers, wall, run_s, startup, per_run, fixed, idle)
 
 
 def benchmark(
@@ -167,6 +173,9 @@ def benchmark(
     for w in workers:
         if ("ray", w) in best and ("local", w) in best:
             ray_t, local_t = best[("ray", w)], best[("local", w)]
+            idle = ray_t.idle_s - local_t.idle_s
+            derived[f"ray_idle_overhead_per_run_s_w{w}"] = idle
+            derived[f"ray_idle_overhead_share_w{w}"] = idle / local_t.run_s
             steady = ray_t.per_run_s - local_t.per_run_s
             derived[f"ray_steady_overhead_per_run_s_w{w}"] = steady
             derived[f"ray_steady_overhead_share_w{w}"] = steady / local_t.run_s
@@ -261,14 +270,14 @@ def markdown(result: dict[str, Any], plan: dict[str, float]) -> str:
         f"fastest of {result['rounds']} alternating rounds, on {m['cpu']} ({m['cores']} cores).",
         "",
         "| backend | workers | sweep (s) | runs/min | mean run (s) | steady per run (s) "
-        "| fixed (s) | Ray start-up (s) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| fixed (s) | idle between runs (ms) | Ray start-up (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for t in result["timings"]:
         lines.append(
             f"| {t['backend']} | {t['workers']} | {t['wall_s']:.1f} | {t['runs_per_min']:.1f} | "
             f"{t['run_s']:.2f} | {t['per_run_s']:.2f} | {t['fixed_s']:.1f} | "
-            f"{t['startup_s']:.1f} |"
+            f"{1e3 * t['idle_s']:.1f} | {t['startup_s']:.1f} |"
         )
     lines.append("")
     for key, value in result["derived"].items():
