@@ -153,12 +153,12 @@ def _bench(args: argparse.Namespace) -> int:
         if getattr(args, name) < 1:
             flag = "--" + name.replace("_", "-")
             raise ValueError(f"{flag} {getattr(args, name)} must be >= 1")
-    tasks = sweep_bench.paper_plan_seconds()
     try:
         result = sweep_bench.benchmark(args.runs, args.rounds, tc=args.tc)
     except RuntimeError as err:
         print(f"crs-gym sweep bench: {err}", file=sys.stderr)
         return 1
+    tasks = sweep_bench.paper_plan_seconds()  # after the timing: it loads the residual policies
     plan = sweep_bench.study_plan(result, tasks, args.study_settings, args.cluster_cores)
     atomic_write_json(out, {**result, "study_plan": plan})
     text = sweep_bench.markdown(result, plan)
