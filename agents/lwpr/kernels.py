@@ -1,39 +1,26 @@
-"""Model-level numba kernels: one update or prediction over all outputs and RFs.
+"""Model-level numba kernels of the update: one training point over all outputs and RFs.
 
-State arrays (owned by :class:`agents.lwpr.model.LWPR`), bundled so that a call passes few
-arguments (numba's dispatch cost grows with their number). The entry points (:func:`update`,
-:func:`predict`, :func:`max_weights`) first re-wrap them with :func:`unowned`, so that the
-per-RF code makes no reference-counting traffic:
-
-- ``F``: ``(n_out, capacity, stride)`` packed RF rows (:mod:`agents.lwpr.layout`);
-- ``ints`` (int64): the field offsets of a row (``N_OFF`` entries), then ``counts``, the
-  number of RFs and the number of pruned RFs per output (``2 n_out``);
-- ``reals`` (float64): the numeric parameters ``prm`` (slots ``PRM_*`` of
-  :mod:`agents.lwpr.rf`), ``norm_in``, ``norm_out`` and ``stats`` (number of updates, mean
-  and variance of the raw inputs, ``1 + 2 n_in``);
-- ``ws``: the workspace rows of :func:`agents.lwpr.rf.workspace`, then three rows ``metric``:
-  the initial D, its factor M and the initial learning rates, flattened (diagonals for
-  ``diag_only``).
+The kernels take the model's state buffer whole (:mod:`agents.lwpr.state`), read its data
+pointer once (:mod:`agents.lwpr.ptr`) and find every part from the header: the per-RF code
+indexes raw pointers with computed non-negative offsets, so it makes no array views, no
+reference-counting calls and no wrap-around checks. An entry point checks the shapes of its
+arguments against the header before touching memory (the model checks the types, so that
+numba compiles no other signature).
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
-from numba import carray, njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit
 
-from agents.lwpr.layout import FIELDS
 from agents.lwpr.metric import update_distance_metric
+from agents.lwpr.ptr import as_int64, data_ptr, ptr_add
 from agents.lwpr.rf import (
     ALPHA,
-    BETA,
     BETA0,
     KERNEL_GAUSSIAN,
     LAMBDA,
-    MEAN_X,
     N_DATA,
     N_PRM,
     N_REG,
@@ -48,13 +35,7 @@ from agents.lwpr.rf import (
     PRM_UPDATE_D,
     PRM_W_GEN,
     PRM_W_PRUNE,
-    SSS2,
-    SSX,
-    SSY,
-    SUM_W,
-    SXY,
     TRUST,
-    VAR_X,
     WS_DDJ2DMDM,
     WS_DDWDMDM,
     WS_DJ2DM,
@@ -72,8 +53,6 @@ from agents.lwpr.rf import (
     WS_YTARGET,
     D,
     M,
-    P,
-    U,
     W,
     activation,
     check_add_projection,
@@ -82,10 +61,22 @@ from agents.lwpr.rf import (
     update_means,
     update_regression,
 )
+from agents.lwpr.state import (
+    HDR_CAP,
+    HDR_COUNTS,
+    HDR_F,
+    HDR_N,
+    HDR_NN,
+    HDR_NOUT,
+    HDR_OFF,
+    HDR_REALS,
+    HDR_STRIDE,
+    HDR_WS,
+)
 
 ERR_X = -1
 ERR_Y = -2
-N_OFF = len(FIELDS) + 1
+ERR_SHAPE = -3  # an argument's shape does not match the model
 #: Largest magnitude of an input or target, raw and normalised, that an update accepts: a cheap
 #: check on the inputs instead of a check of the whole state after the update. The statistics
 #: hold powers of the inputs (squared errors, the metric's gradient steps); thousands of
@@ -93,78 +84,68 @@ N_OFF = len(FIELDS) + 1
 #: state below 1e81 (measured), far from float overflow (~1.8e308), while 1e160 or 1e300
 #: overflow at once.
 INPUT_LIMIT = 1e20
-
-
-@intrinsic
-def _void_pointer(typingctx, address):
-    """The integer ``address`` as a ``void *`` (for :func:`unowned`)."""
-
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], cgutils.voidptr_t)
-
-    return types.voidptr(address), codegen
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def unowned(a):
-    """``a`` (float64) as an array without a memory-manager record: numba then has no
-    reference count to update for it or its views (each update is an atomic operation, and
-    the per-RF functions would make dozens). The caller keeps ``a`` alive during the call."""
-    return carray(_void_pointer(a.ctypes.data), a.shape, np.float64)
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def unowned_int(a):
-    """:func:`unowned` of an int64 array."""
-    return carray(_void_pointer(a.ctypes.data), a.shape, np.int64)
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def unbundle(ints, reals, n, n_out):
-    """Views ``off, counts, prm, norm_in, norm_out, stats`` of the bundled state."""
-    off = ints[:N_OFF]
-    counts = ints[N_OFF : N_OFF + 2 * n_out].reshape((2, n_out))
-    prm = reals[:N_PRM]
-    norm_in = reals[N_PRM : N_PRM + n]
-    norm_out = reals[N_PRM + n : N_PRM + n + n_out]
-    stats = reals[N_PRM + n + n_out : N_PRM + n + n_out + 1 + 2 * n]
-    return off, counts, prm, norm_in, norm_out, stats
-
-
 UPDATE_CUTOFF = 0.001  # an RF is updated only where its weight exceeds this
 
 
 @njit(cache=True, error_model="numpy")
-def all_finite(v):
-    """True if no entry of the vector is NaN or infinite (a loop: numba has no all(genexpr))."""
-    for i in range(v.shape[0]):  # noqa: SIM110
+def all_finite(v, n):
+    """True if none of the ``n`` entries at pointer ``v`` is NaN or infinite."""
+    for i in range(n):  # noqa: SIM110
         if not math.isfinite(v[i]):
             return False
     return True
 
 
 @njit(cache=True, error_model="numpy")
-def in_range(v, norm):
-    """True if every ``|v_i|`` and ``|v_i / norm_i|`` is at most :data:`INPUT_LIMIT` (False
-    for NaN)."""
-    for i in range(v.shape[0]):
+def in_range(v, norm, n):
+    """True if every ``|v_i|`` and ``|v_i / norm_i|`` (``n`` entries at pointers ``v``,
+    ``norm``) is at most :data:`INPUT_LIMIT` (False for NaN)."""
+    for i in range(n):  # noqa: SIM110
         if not (abs(v[i]) <= INPUT_LIMIT and abs(v[i] / norm[i]) <= INPUT_LIMIT):
             return False
     return True
 
 
-@njit(cache=True, error_model="numpy")
-def _normalised(x, norm_in, ws):
-    """``x / norm_in`` in the workspace."""
-    xn = ws[WS_XN]
-    for i in range(x.shape[0]):
+@njit(cache=True, error_model="numpy", inline="always")
+def parts(p):
+    """Pointers to the parts of the state at ``p`` and its dimensions: ``h`` (header),
+    ``off``, ``counts``, ``prm``, ``norm_in``, ``norm_out``, ``ws``, ``F``, then ``n``,
+    ``n_out``, ``nn`` (``n * n``), capacity and stride."""
+    h = as_int64(p)
+    n = h[HDR_N]
+    n_out = h[HDR_NOUT]
+    prm = ptr_add(p, h[HDR_REALS])
+    norm_in = ptr_add(prm, N_PRM)
+    return (
+        h,
+        ptr_add(h, HDR_OFF),
+        ptr_add(h, HDR_COUNTS),
+        prm,
+        norm_in,
+        ptr_add(norm_in, n),
+        ptr_add(p, h[HDR_WS]),
+        ptr_add(p, h[HDR_F]),
+        n,
+        n_out,
+        h[HDR_NN],
+        h[HDR_CAP],
+        h[HDR_STRIDE],
+    )
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def normalised(x, norm_in, ws, nn, n):
+    """``x / norm_in`` into the workspace row ``WS_XN``; returns its pointer."""
+    xn = ptr_add(ws, WS_XN * nn)
+    for i in range(n):
         xn[i] = x[i] / norm_in[i]
     return xn
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _update_output(Fd, nk, off, n, xn, yn, prm, ws, diag, kernel, upd_d, meta):
-    """Update all RFs of one output; returns (prediction, w_max, ind_max, w_sec, ind_sec).
+def _update_output(F, base, stride, nk, off, n, xn, yn, prm, ws, nn, diag, kernel, upd_d, meta):
+    """Update all RFs of one output (rows ``base + k * stride``); returns (prediction,
+    w_max, ind_max, w_sec, ind_sec).
 
     ``diag``, ``kernel``, ``upd_d`` and ``meta`` are the model's flags, passed as constants by
     :func:`_update_specialised`."""
@@ -178,17 +159,20 @@ def _update_output(Fd, nk, off, n, xn, yn, prm, ws, diag, kernel, upd_d, meta):
     ind_sec = -1
     yp = 0.0
     sum_w = 0.0
-    # workspace rows, made once: a view per RF would cost reference counting per RF
-    xmz = ws[WS_XMZ]
-    xres, yres, ecv, ytarget, xu, s = (
-        ws[WS_XRES], ws[WS_YRES], ws[WS_ECV], ws[WS_YTARGET], ws[WS_XU], ws[WS_S]
+    xmz, xres, yres, ecv, ytarget, xu, s = (
+        ptr_add(ws, WS_XMZ * nn), ptr_add(ws, WS_XRES * nn), ptr_add(ws, WS_YRES * nn),
+        ptr_add(ws, WS_ECV * nn), ptr_add(ws, WS_YTARGET * nn), ptr_add(ws, WS_XU * nn),
+        ptr_add(ws, WS_S * nn),
     )  # fmt: skip
+    dx = ptr_add(ws, WS_DX * nn)
     scratch = (
-        ws[WS_DX], ws[WS_PS], ws[WS_PSE], ws[WS_DWDM], ws[WS_DJ2DM], ws[WS_DDWDMDM],
-        ws[WS_DDJ2DMDM],
+        dx, ptr_add(ws, WS_PS * nn), ptr_add(ws, WS_PSE * nn), ptr_add(ws, WS_DWDM * nn),
+        ptr_add(ws, WS_DJ2DM * nn), ptr_add(ws, WS_DDWDMDM * nn), ptr_add(ws, WS_DDJ2DMDM * nn),
     )  # fmt: skip
+    ow, otrust, ond, olam, onreg = off[W], off[TRUST], off[N_DATA], off[LAMBDA], off[N_REG]
     for k in range(nk):
-        w, dwdq, ddwdqdq = activation(Fd, k, off, n, xn, diag, kernel, q_max, ytarget)
+        r = base + k * stride
+        w, dwdq, ddwdqdq = activation(F, r, off, n, xn, diag, kernel, q_max, dx)
         if w > w_sec:
             if w > w_max:
                 ind_sec = ind_max
@@ -199,42 +183,40 @@ def _update_output(Fd, nk, off, n, xn, yn, prm, ws, diag, kernel, upd_d, meta):
                 ind_sec = k
                 w_sec = w
         if w <= UPDATE_CUTOFF:
-            Fd[k, off[W]] = 0.0
+            F[r + ow] = 0.0
             continue
-        Fd[k, off[W]] = w
-        ymz = update_means(Fd, k, off, n, xn, yn, w, xmz)
+        F[r + ow] = w
+        ymz = update_means(F, r, off, n, xn, yn, w, xmz)
         yp_k, e_cv, e = update_regression(
-            Fd, k, off, n, xmz, ymz, w, xres, yres, ecv, ytarget, xu, s
+            F, r, off, n, xmz, ymz, w, xres, yres, ecv, ytarget, xu, s
         )
-        if Fd[k, off[TRUST]] != 0.0:
+        if F[r + otrust] != 0.0:
             yp += w * yp_k
             sum_w += w
         if upd_d:
             update_distance_metric(
-                Fd, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, scratch, diag, meta
+                F, r, off, n, w, dwdq, ddwdqdq, e_cv, e, prm, scratch, diag, meta
             )
-        check_add_projection(Fd, k, off, n, prm)
-        ond = off[N_DATA]
-        olam = off[LAMBDA]
-        for i in range(int(Fd[k, off[N_REG]])):
-            lam = Fd[k, olam + i]
-            Fd[k, ond + i] = Fd[k, ond + i] * lam + 1.0
-            Fd[k, olam + i] = tau * lam + fin * (1.0 - tau)
+        check_add_projection(F, r, off, n, prm)
+        for i in range(int(F[r + onreg])):
+            lam = F[r + olam + i]
+            F[r + ond + i] = F[r + ond + i] * lam + 1.0
+            F[r + olam + i] = tau * lam + fin * (1.0 - tau)
     if sum_w > 0.0:
         yp /= sum_w
     return yp, w_max, ind_max, w_sec, ind_sec
 
 
 @njit(cache=True, error_model="numpy")
-def _trace_d(Fd, k, off, n, diag):
+def _trace_d(F, r, off, n, diag):
     t = 0.0
     for i in range(n):
-        t += Fd[k, off[D] + (i if diag else i * n + i)]
+        t += F[r + off[D] + (i if diag else i * n + i)]
     return t
 
 
 @njit(cache=True, error_model="numpy")
-def _update_specialised(Fd, nk, off, n, xn, yn, prm, ws):
+def _update_specialised(F, base, stride, nk, off, n, xn, yn, prm, ws, nn):
     """:func:`_update_output` with the model's flags as constants for the Gaussian kernel's
     cases, so the compiler drops their branches from the per-RF work (as for prediction)."""
     diag = prm[PRM_DIAG_ONLY] != 0.0
@@ -245,31 +227,35 @@ def _update_specialised(Fd, nk, off, n, xn, yn, prm, ws):
     if kernel == g and upd_d:
         if diag:
             if meta:
-                return _update_output(Fd, nk, off, n, xn, yn, prm, ws, True, g, True, True)
-            return _update_output(Fd, nk, off, n, xn, yn, prm, ws, True, g, True, False)
+                return _update_output(
+                    F, base, stride, nk, off, n, xn, yn, prm, ws, nn, True, g, True, True
+                )
+            return _update_output(
+                F, base, stride, nk, off, n, xn, yn, prm, ws, nn, True, g, True, False
+            )
         if meta:
-            return _update_output(Fd, nk, off, n, xn, yn, prm, ws, False, g, True, True)
-        return _update_output(Fd, nk, off, n, xn, yn, prm, ws, False, g, True, False)
-    return _update_output(Fd, nk, off, n, xn, yn, prm, ws, diag, kernel, upd_d, meta)
+            return _update_output(
+                F, base, stride, nk, off, n, xn, yn, prm, ws, nn, False, g, True, True
+            )
+        return _update_output(
+            F, base, stride, nk, off, n, xn, yn, prm, ws, nn, False, g, True, False
+        )
+    return _update_output(
+        F, base, stride, nk, off, n, xn, yn, prm, ws, nn, diag, kernel, upd_d, meta
+    )
 
 
 @njit(cache=True, error_model="numpy")
-def update(F_, ints_, reals_, x, y, ws_, yp_out):
-    """One training point (x, y) for all outputs: RF updates, creation and pruning.
-
-    Checks x and y before changing anything and returns ``ERR_X``/``ERR_Y`` if one is not
-    finite or beyond :data:`INPUT_LIMIT` (raw or normalised). Otherwise returns the largest
-    number of RFs of any output afterwards. The caller guarantees room for one more RF per
-    output.
-    """
-    n = x.shape[0]
-    F, ints, reals, ws = unowned(F_), unowned_int(ints_), unowned(reals_), unowned(ws_)
-    off, counts, prm, norm_in, norm_out, stats = unbundle(ints, reals, n, y.shape[0])
-    if not in_range(x, norm_in):
+def _update_row(p, x, y, yp_out):
+    """:func:`update` on pointers: the state at ``p``, the point at ``x``, ``y``, the
+    predictions into ``yp_out``."""
+    _, off, counts, prm, norm_in, norm_out, ws, F, n, n_out, nn, cap, stride = parts(p)
+    if not in_range(x, norm_in, n):
         return ERR_X
-    if not in_range(y, norm_out):
+    if not in_range(y, norm_out, n_out):
         return ERR_Y
-    metric = ws[N_WS : N_WS + 3]
+    stats = ptr_add(norm_out, n_out)
+    metric = ptr_add(ws, N_WS * nn)
     # model statistics of the raw inputs
     nd = stats[0]
     inv = 1.0 / (nd + 1.0)
@@ -279,99 +265,91 @@ def update(F_, ints_, reals_, x, y, ws_, yp_out):
         d = x[i] - mx
         stats[1 + n + i] = (stats[1 + n + i] * nd + d * d) * inv
     stats[0] = nd + 1.0
-    xn = _normalised(x, norm_in, ws)
+    xn = normalised(x, norm_in, ws, nn, n)
     w_gen = prm[PRM_W_GEN]
     max_rfs = prm[PRM_MAX_RFS]
     most = 0
-    msize = n if prm[PRM_DIAG_ONLY] != 0.0 else n * n
-    for d in range(y.shape[0]):
+    diag = prm[PRM_DIAG_ONLY] != 0.0
+    msize = n if diag else n * n
+    for d in range(n_out):
         yn = y[d] / norm_out[d]
-        nk = counts[0, d]
-        yp, w_max, ind_max, w_sec, ind_sec = _update_specialised(F[d], nk, off, n, xn, yn, prm, ws)
+        nk = counts[d]
+        base = d * cap * stride
+        yp, w_max, ind_max, w_sec, ind_sec = _update_specialised(
+            F, base, stride, nk, off, n, xn, yn, prm, ws, nn
+        )
         yp_out[d] = yp * norm_out[d]
         if w_max <= w_gen:
             if max_rfs < 0.0 or nk < max_rfs:
-                Fd = F[d]
-                if w_max > 0.1 * w_gen and Fd[ind_max, off[TRUST]] != 0.0:
+                rm = base + ind_max * stride
+                new = base + nk * stride
+                if w_max > 0.1 * w_gen and F[rm + off[TRUST]] != 0.0:
                     # the new RF inherits the closest RF's metric and learning rates
-                    inherited = ws[WS_DWDM : WS_DWDM + 3]
+                    inherited = ptr_add(ws, WS_DWDM * nn)
                     for i in range(msize):
-                        inherited[0, i] = Fd[ind_max, off[D] + i]
-                        inherited[1, i] = Fd[ind_max, off[M] + i]
-                        inherited[2, i] = Fd[ind_max, off[ALPHA] + i]
-                    init_rf(
-                        Fd,
-                        nk,
-                        off,
-                        n,
-                        xn,
-                        Fd[ind_max, off[BETA0]],
-                        int(Fd[ind_max, off[N_REG]]),
-                        inherited,
-                        prm,
-                    )
+                        inherited[i] = F[rm + off[D] + i]
+                        inherited[nn + i] = F[rm + off[M] + i]
+                        inherited[2 * nn + i] = F[rm + off[ALPHA] + i]
+                    b0 = F[rm + off[BETA0]]
+                    nreg = int(F[rm + off[N_REG]])
+                    init_rf(F, new, off, n, xn, b0, nreg, inherited, nn, prm)
                 else:
-                    init_rf(Fd, nk, off, n, xn, yn, 2 if n > 1 else 1, metric, prm)
-                counts[0, d] = nk + 1
+                    init_rf(F, new, off, n, xn, yn, 2 if n > 1 else 1, metric, nn, prm)
+                counts[d] = nk + 1
         elif w_sec > prm[PRM_W_PRUNE]:
             # paper (Section 3): of two overlapping RFs the one with the smaller receptive
             # field, i.e. the larger trace(D), is pruned; the reference C code the other one
-            diag = prm[PRM_DIAG_ONLY] != 0.0
-            tr_max = _trace_d(F[d], ind_max, off, n, diag)
-            tr_sec = _trace_d(F[d], ind_sec, off, n, diag)
+            tr_max = _trace_d(F, base + ind_max * stride, off, n, diag)
+            tr_sec = _trace_d(F, base + ind_sec * stride, off, n, diag)
             if prm[PRM_PRUNE_LARGER] != 0.0:
                 prune = ind_max if tr_max < tr_sec else ind_sec
             else:
                 prune = ind_max if tr_max > tr_sec else ind_sec
             last = nk - 1
             if prune < last:
-                F[d, prune, :] = F[d, last, :]
-            counts[0, d] = nk - 1
-            counts[1, d] += 1
-        most = max(most, counts[0, d])
+                rp = base + prune * stride
+                rl = base + last * stride
+                for i in range(stride):
+                    F[rp + i] = F[rl + i]
+            counts[d] = nk - 1
+            counts[n_out + d] += 1
+        most = max(most, counts[d])
     return most
 
 
 @njit(cache=True, error_model="numpy")
-def update_many(F, ints, reals, X, Y, ws, YP, start):
-    """:func:`update` of rows ``start, start + 1, ...`` of ``X``, ``Y`` in order, predictions
-    into ``YP``. Stops after the first row that leaves an output without a spare RF slot (or
-    is refused, which the caller has ruled out) and returns the index of the next row."""
-    cap = F.shape[1]
-    Xu, Yu, YPu = unowned(X), unowned(Y), unowned(YP)  # rows without reference counting
-    for t in range(start, X.shape[0]):
-        r = update(F, ints, reals, Xu[t], Yu[t], ws, YPu[t])
-        if r < 0 or r >= cap:
-            return t + 1
-    return X.shape[0]
+def update(S, x, y, yp_out):
+    """One training point (x, y) for all outputs: RF updates, creation and pruning.
+
+    ``S`` is the model state (:mod:`agents.lwpr.state`). Returns ``ERR_SHAPE`` if x, y or
+    ``yp_out`` has the wrong length, and checks x and y before changing anything: returns
+    ``ERR_X``/``ERR_Y`` if one is not finite or beyond :data:`INPUT_LIMIT` (raw or
+    normalised). Otherwise returns the largest number of RFs of any output afterwards. The
+    caller guarantees room for one more RF per output.
+    """
+    p = data_ptr(S)
+    h = as_int64(p)
+    n_out = h[HDR_NOUT]
+    if x.shape[0] != h[HDR_N] or y.shape[0] != n_out or yp_out.shape[0] != n_out:
+        return ERR_SHAPE
+    return _update_row(p, data_ptr(x), data_ptr(y), data_ptr(yp_out))
 
 
 @njit(cache=True, error_model="numpy")
-def init_prior_rf(F, k, off, n, xn, beta0, slopes, weight, metric, prm):
-    """RF that reproduces the linearised prior ``beta0 + slopes . (x - xn)`` (Algorithm 1).
-
-    Its PLS state has ``n`` projections along the input axes (sign-aligned with the slopes),
-    regression coefficients ``|slopes|`` and the sufficient statistics that ``weight``
-    pseudo-points spread with the kernel's variance ``1 / D_kk`` along each axis would give.
-    With ``weight > 2 n`` it is trustworthy and uses all projections at once; real data then
-    refine it like any RF (the pseudo-points are forgotten at the rate lambda).
-    """
-    init_rf(F, k, off, n, xn, beta0, n, metric, prm)
-    diag = prm[PRM_DIAG_ONLY] != 0.0
-    for a in range(n):
-        sgn = 1.0 if slopes[a] >= 0.0 else -1.0
-        aa = a * n + a
-        d_aa = F[k, off[D] + (a if diag else aa)]
-        ss2 = weight / d_aa
-        F[k, off[U] + aa] = sgn
-        F[k, off[P] + aa] = sgn
-        F[k, off[SSS2] + a] = ss2
-        F[k, off[SSY] + a] = abs(slopes[a]) * ss2
-        F[k, off[BETA] + a] = abs(slopes[a])
-        F[k, off[SSX] + aa] = sgn * ss2
-        F[k, off[SXY] + aa] = slopes[a] * ss2
-        F[k, off[SUM_W] + a] = weight
-        F[k, off[N_DATA] + a] = weight
-        F[k, off[MEAN_X] + a] = xn[a]
-        F[k, off[VAR_X] + a] = 1.0 / d_aa
-    F[k, off[TRUST]] = 1.0
+def update_many(S, X, Y, YP, start):
+    """:func:`update` of rows ``start, start + 1, ...`` of ``X``, ``Y`` in order, predictions
+    into ``YP``. Stops after the first row that leaves an output without a spare RF slot (or
+    is refused, which the caller has ruled out) and returns the index of the next row;
+    ``ERR_SHAPE`` if the shapes do not match the model."""
+    p = data_ptr(S)
+    h = as_int64(p)
+    n, n_out, cap = h[HDR_N], h[HDR_NOUT], h[HDR_CAP]
+    rows = X.shape[0]
+    if X.shape[1] != n or Y.shape != (rows, n_out) or YP.shape != (rows, n_out) or start < 0:
+        return ERR_SHAPE
+    xp, yp, ypp = data_ptr(X), data_ptr(Y), data_ptr(YP)
+    for t in range(start, rows):
+        r = _update_row(p, ptr_add(xp, t * n), ptr_add(yp, t * n_out), ptr_add(ypp, t * n_out))
+        if r < 0 or r >= cap:
+            return t + 1
+    return rows

@@ -26,7 +26,6 @@ from agents.lwpr.rf import (
     SUM_ECV2,
     SUM_W,
     B,
-    C,
     D,
     H,
     M,
@@ -37,7 +36,7 @@ from agents.lwpr.rf import (
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _dist_derivatives(
-    F, k, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2, dwdm, dj2dm, ddwdmdm, ddj2dmdm
+    F, r, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2, dwdm, dj2dm, ddwdmdm, ddj2dmdm
 ):
     """Derivatives of w and of the penalty of (13) in the upper-triangular entries of M."""
     om = off[M]
@@ -45,129 +44,129 @@ def _dist_derivatives(
     if diag:
         for a in range(n):
             ij = a
-            aux = 2.0 * F[k, om + ij]
+            aux = 2.0 * F[r + om + ij]
             dq = dx[a] * dx[a] * aux
             dwdm[ij] = dq * dwdq
-            dj2dm[ij] = pen2 * F[k, od + ij] * aux
+            dj2dm[ij] = pen2 * F[r + od + ij] * aux
             if meta:
                 ddwdmdm[ij] = ddwdqdq * dq * dq + 2.0 * dwdq * dx[a] * dx[a]
-                ddj2dmdm[ij] = pen2 * (2.0 * F[k, od + ij] + aux * aux)
+                ddj2dmdm[ij] = pen2 * (2.0 * F[r + od + ij] + aux * aux)
         return
     for a in range(n):
+        ra = r + om + a * n  # row a of M: its entries a..n-1 are the upper triangle
+        dqa = 0.0  # (M dx)_a, the same for every m
+        for i in range(a, n):
+            dqa += dx[i] * F[ra + i]
         for m in range(a, n):
-            dq = 0.0
+            rm = r + od + m * n
             sum_aux = 0.0
             sum_aux1 = 0.0
             for i in range(a, n):
-                m_ai = F[k, om + a * n + i]
-                dq += dx[i] * m_ai
-                sum_aux += F[k, od + m * n + i] * m_ai  # D[i, m] (D is symmetric)
+                m_ai = F[ra + i]
+                sum_aux += F[rm + i] * m_ai  # D[i, m] (D is symmetric)
                 sum_aux1 += (2.0 if i == m else 1.0) * m_ai * m_ai
-            dq *= 2.0 * dx[m]
+            dq = dqa * (2.0 * dx[m])
             ij = a * n + m
             dwdm[ij] = dq * dwdq
             dj2dm[ij] = 2.0 * pen2 * sum_aux
             if meta:
                 ddwdmdm[ij] = ddwdqdq * dq * dq + 2.0 * dwdq * dx[m] * dx[m]
-                ddj2dmdm[ij] = 2.0 * pen2 * (F[k, od + m * n + m] + sum_aux1)
+                ddj2dmdm[ij] = 2.0 * pen2 * (F[rm + m] + sum_aux1)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _step_entry(F, k, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m):
+def _step_entry(F, r, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m):
     """Gradient step (12) on one entry of M; with meta learning the incremental
     delta-bar-delta rule (Sutton 1992) adapts its rate. A step larger than a tenth of the
     largest entry of M is not taken; the rate is halved instead (reference safety rule)."""
     oa = off[ALPHA]
     if meta:
-        aux = meta_rate * trans_mul * djdm * F[k, off[HM] + ij]
+        aux = meta_rate * trans_mul * djdm * F[r + off[HM] + ij]
         aux = min(0.1, max(-0.1, aux))
-        b = min(10.0, max(-10.0, F[k, off[B] + ij] - aux))
-        F[k, off[B] + ij] = b
+        b = min(10.0, max(-10.0, F[r + off[B] + ij] - aux))
+        F[r + off[B] + ij] = b
         alpha = math.exp(b)
-        F[k, oa + ij] = alpha
+        F[r + oa + ij] = alpha
         aux = max(0.0, 1.0 - alpha * ddjdmdm * trans_mul)
-        F[k, off[HM] + ij] = F[k, off[HM] + ij] * aux - alpha * trans_mul * djdm
-    delta = F[k, oa + ij] * trans_mul * djdm
+        F[r + off[HM] + ij] = F[r + off[HM] + ij] * aux - alpha * trans_mul * djdm
+    delta = F[r + oa + ij] * trans_mul * djdm
     if delta > 0.1 * max_m:
-        F[k, oa + ij] *= 0.5
+        F[r + oa + ij] *= 0.5
     else:
-        F[k, off[M] + ij] -= delta
+        F[r + off[M] + ij] -= delta
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def update_distance_metric(F, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, scratch, diag, meta):
+def update_distance_metric(F, r, off, n, w, dwdq, ddwdqdq, e_cv, e, prm, scratch, diag, meta):
     """Stochastic gradient step (12) on M (D = M^T M) for the penalised leave-one-out cost (13).
 
     ``diag`` and ``meta`` are the model's ``diag_only`` and ``meta`` flags (arguments, so that
     a caller passing constants gets a copy without their branches). ``scratch`` is the tuple
-    of workspace rows ``dx, ps, pse, dwdm, dj2dm, ddwdmdm, ddj2dmdm``, made once per update
-    (no array views, hence no reference counting, per RF).
+    of workspace pointers ``dx, ps, pse, dwdm, dj2dm, ddwdmdm, ddj2dmdm``, made once per
+    update; ``dx`` holds ``xn - c``, written by :func:`agents.lwpr.rf.activation`.
 
     The leave-one-out cost uses the PLS sufficient statistics (Vijayakumar et al. 2005,
     appendix); the penalty is ``penalty / n * sum(D_ij^2)``. The step is scaled by the
     "transient multiplier" ``min(1, (sum_e2 / sum_e_cv2)^4)`` of the reference library.
     Returns that multiplier.
     """
-    nreg = int(F[k, off[N_REG]])
+    nreg = int(F[r + off[N_REG]])
     olam, ond, os_, oss2 = off[LAMBDA], off[N_DATA], off[S], off[SSS2]
     oh, or_ = off[H], off[R]
-    lam0 = F[k, olam]
-    if F[k, ond] * (1.0 - lam0) <= 0.1:
+    lam0 = F[r + olam]
+    if F[r + ond] * (1.0 - lam0) <= 0.1:
         return 0.0
     dx, ps, pse, dwdm, dj2dm, ddwdmdm, ddj2dmdm = scratch
     e2 = e * e
     e_cv2 = e_cv * e_cv
     h = 0.0
     for i in range(nreg):
-        if F[k, ond + i] * (1.0 - lam0) > 0.1:
-            h += F[k, os_ + i] * F[k, os_ + i] / F[k, oss2 + i]
+        if F[r + ond + i] * (1.0 - lam0) > 0.1:
+            h += F[r + os_ + i] * F[r + os_ + i] / F[r + oss2 + i]
     h *= w
-    sw = F[k, off[SUM_W]]
+    sw = F[r + off[SUM_W]]
     if nreg == 1:
-        e_loo = F[k, off[SUM_ECV2]]
-    elif F[k, ond + nreg - 1] > 2.0 * n:
-        e_loo = F[k, off[SUM_ECV2] + nreg - 1]
+        e_loo = F[r + off[SUM_ECV2]]
+    elif F[r + ond + nreg - 1] > 2.0 * n:
+        e_loo = F[r + off[SUM_ECV2] + nreg - 1]
     else:
-        e_loo = F[k, off[SUM_ECV2] + nreg - 2]
-    trans_mul = F[k, off[SUM_E2]] / (e_loo + 1e-10)
+        e_loo = F[r + off[SUM_ECV2] + nreg - 2]
+    trans_mul = F[r + off[SUM_E2]] / (e_loo + 1e-10)
     trans_mul *= trans_mul
     trans_mul *= trans_mul
     trans_mul = min(trans_mul, 1.0)
 
     dj1dw = -e_loo / sw + e_cv2
     for i in range(nreg):
-        if F[k, ond + i] * (1.0 - lam0) > 0.1:
-            ps[i] = F[k, os_ + i] / F[k, oss2 + i]
+        if F[r + ond + i] * (1.0 - lam0) > 0.1:
+            ps[i] = F[r + os_ + i] / F[r + oss2 + i]
             pse[i] = e * ps[i]
-            dj1dw -= 2.0 * pse[i] * F[k, oh + i] + 2.0 * ps[i] * ps[i] * F[k, or_ + i]
+            dj1dw -= 2.0 * pse[i] * F[r + oh + i] + 2.0 * ps[i] * ps[i] * F[r + or_ + i]
         else:
             ps[i] = 0.0
             pse[i] = 0.0
     dj1dw /= sw
     w_sw = w / sw
-    oc = off[C]
-    for i in range(n):
-        dx[i] = xn[i] - F[k, oc + i]
     pen2 = 2.0 * prm[PRM_PENALTY] / n
     _dist_derivatives(
-        F, k, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2, dwdm, dj2dm, ddwdmdm, ddj2dmdm
+        F, r, off, n, dwdq, ddwdqdq, dx, diag, meta, pen2, dwdm, dj2dm, ddwdmdm, ddj2dmdm
     )
 
     ddj1dwdw = 0.0
     if meta:
         s_pse = 0.0
         for i in range(nreg):
-            s_pse += F[k, os_ + i] * pse[i]
+            s_pse += F[r + os_ + i] * pse[i]
         ddj1dwdw = 2.0 * (e2 * h / w - e_cv2 / sw) + e_loo / (sw * sw)
         for i in range(nreg):
-            ddj1dwdw += 4.0 * (pse[i] / sw + ps[i] * s_pse) * F[k, oh + i]
+            ddj1dwdw += 4.0 * (pse[i] / sw + ps[i] * s_pse) * F[r + oh + i]
         ddj1dwdw /= sw
 
     om = off[M]
     max_m = 0.0
     for a in range(n):
         for b in range(a, a + 1 if diag else n):
-            max_m = max(max_m, abs(F[k, om + (a if diag else a * n + b)]))
+            max_m = max(max_m, abs(F[r + om + (a if diag else a * n + b)]))
     meta_rate = prm[PRM_META_RATE]
     for a in range(n):
         for b in range(a, a + 1 if diag else n):
@@ -176,33 +175,41 @@ def update_distance_metric(F, k, off, n, w, dwdq, ddwdqdq, e_cv, e, xn, prm, scr
             ddjdmdm = 0.0
             if meta:
                 ddjdmdm = w_sw * ddj2dmdm[ij] + ddwdmdm[ij] * dj1dw + dwdm[ij] * dwdm[ij] * ddj1dwdw
-            _step_entry(F, k, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m)
-    metric_from_factor(F, k, off, n, diag)
+            _step_entry(F, r, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m)
+    metric_from_factor(F, r, off, n, diag)
 
     for i in range(nreg):
-        if F[k, ond + i] * (1.0 - lam0) <= 0.1:
+        if F[r + ond + i] * (1.0 - lam0) <= 0.1:
             continue
-        lam = F[k, olam + i]
-        si = F[k, os_ + i]
-        F[k, oh + i] = lam * F[k, oh + i] + (w / (1.0 - h)) * si * e_cv * trans_mul
-        F[k, or_ + i] = lam * F[k, or_ + i] + (w * w * e_cv2 / (1.0 - h)) * si * si * trans_mul
+        lam = F[r + olam + i]
+        si = F[r + os_ + i]
+        F[r + oh + i] = lam * F[r + oh + i] + (w / (1.0 - h)) * si * e_cv * trans_mul
+        F[r + or_ + i] = lam * F[r + or_ + i] + (w * w * e_cv2 / (1.0 - h)) * si * si * trans_mul
     return trans_mul
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def metric_from_factor(F, k, off, n, diag):
+def metric_from_factor(F, r, off, n, diag):
     """D = M^T M from the upper-triangular M."""
     om = off[M]
     od = off[D]
     if diag:
         for a in range(n):
-            v = F[k, om + a]
-            F[k, od + a] = v * v
+            v = F[r + om + a]
+            F[r + od + a] = v * v
         return
+    # D[i, j] = sum_q M[q, i] M[q, j] (q <= j <= i), accumulated in the order of q as rank-1
+    # updates by the rows of M: contiguous, independent across j; then mirrored
     for i in range(n):
         for j in range(i + 1):
-            acc = 0.0
-            for q in range(j + 1):
-                acc += F[k, om + q * n + i] * F[k, om + q * n + j]
-            F[k, od + i * n + j] = acc
-            F[k, od + j * n + i] = acc
+            F[r + od + i * n + j] = 0.0
+    for q in range(n):
+        rq = r + om + q * n
+        for i in range(q, n):
+            m_qi = F[rq + i]
+            ri = r + od + i * n
+            for j in range(q, i + 1):
+                F[ri + j] += m_qi * F[rq + j]
+    for i in range(n):
+        for j in range(i):
+            F[r + od + j * n + i] = F[r + od + i * n + j]

@@ -9,14 +9,13 @@ from typing import Any, Literal, overload
 
 import numpy as np
 
-from agents.lwpr import io, kernels, layout, rf
+from agents.lwpr import io, kernels, layout, prior_kernel, state
 from agents.lwpr import predict_kernels as pk
 from agents.lwpr.params import LWPRParams, metric_arrays, norm_vector
 from agents.lwpr.prior import PriorFn, PriorJacobianFn, linearise
 from agents.lwpr.validate import check_state
 
 _INITIAL_CAPACITY = 16
-_FLOAT64 = np.dtype(np.float64)
 
 
 class LWPR:
@@ -91,19 +90,18 @@ class LWPR:
         self.prior = prior
         self.prior_jacobian = prior_jacobian
         self._has_prior = prior is not None or prior_jacobian is not None
-        self._metric = metric_arrays(p.init_D, p.init_alpha, self.n_in, bool(p.diag_only))
+        metric = metric_arrays(p.init_D, p.init_alpha, self.n_in, bool(p.diag_only))
         norm_in = norm_vector("norm_in", p.norm_in, self.n_in)
         norm_out = norm_vector("norm_out", p.norm_out, self.n_out)
         self._prior_weight = (
             2.0 * self.n_in + 1.0 if p.prior_weight is None else float(p.prior_weight)
         )
         off = layout.offsets(self.n_in, bool(p.diag_only))
-        self._F = np.zeros((self.n_out, _INITIAL_CAPACITY, int(off[-1])))
-        # bundled state of the kernels (layout in agents.lwpr.kernels), with named views
-        self._ints = np.concatenate([off, np.zeros(2 * self.n_out, dtype=np.int64)])
-        self._reals = np.concatenate([p.vector(), norm_in, norm_out, np.zeros(1 + 2 * self.n_in)])
-        self._ws = rf.workspace(self.n_in, self._metric)
+        reals = np.concatenate([p.vector(), norm_in, norm_out, np.zeros(1 + 2 * self.n_in)])
+        # the one buffer the kernels take (layout in agents.lwpr.state), with named views
+        self._S = state.new_state(self.n_in, self.n_out, off, _INITIAL_CAPACITY, reals, metric)
         self._bind_views()
+        pk.strict_entry_points()
 
     # ------------------------------------------------------------------ properties
     @property
@@ -136,13 +134,24 @@ class LWPR:
         entry that is not finite or beyond :data:`agents.lwpr.kernels.INPUT_LIMIT` (``1e20``),
         raw or normalised: larger values would overflow the model's statistics.
         """
+        yp = np.empty(self.n_out)
+        if not self._has_prior:
+            # one compiled call that checks the shapes and values itself; anything but
+            # float64 C-contiguous vectors is refused at dispatch and converted below
+            try:
+                r = kernels.update(self._S, x, y, yp)
+            except TypeError:
+                r = kernels.ERR_SHAPE
+            if r >= 0:
+                if r >= self._F.shape[1]:
+                    self._grow()
+                return yp
         x = self._vector(x, self.n_in, "x")
         y = self._vector(y, self.n_out, "y")
         if self._has_prior:
             self._check_range(y, self._norm_out, "y")
             self._apply_prior(x)
-        yp = np.empty(self.n_out)
-        r = kernels.update(self._F, self._ints, self._reals, x, y, self._ws, yp)
+        r = kernels.update(self._S, x, y, yp)
         if r < 0:
             if r == kernels.ERR_X:
                 self._check_range(x, self._norm_in, "x")
@@ -178,7 +187,7 @@ class LWPR:
             return YP
         t = 0
         while t < X.shape[0]:
-            t = kernels.update_many(self._F, self._ints, self._reals, X, Y, self._ws, YP, t)
+            t = kernels.update_many(self._S, X, Y, YP, t)
             if int(self._counts[0].max()) >= self._F.shape[1]:
                 self._grow()
         return YP
@@ -207,12 +216,19 @@ class LWPR:
         :param create: with a prior, apply Algorithm 1 (may create RFs); ``False`` never
             changes the model
         """
-        x = self._vector(x, self.n_in, "x")
-        if create and self._has_prior:
-            self._apply_prior(x)
         out = np.empty((2, self.n_out))
-        if pk.predict(self._F, self._ints, self._reals, x, return_conf, self._ws, out) < 0:
-            raise ValueError(f"x has a non-finite entry: {x!r}")
+        r = kernels.ERR_SHAPE
+        if not (create and self._has_prior):
+            try:  # as in update: one compiled call, other argument types converted below
+                r = pk.predict(self._S, x, return_conf, out)
+            except TypeError:
+                r = kernels.ERR_SHAPE
+        if r < 0:
+            x = self._vector(x, self.n_in, "x")
+            if create and self._has_prior:
+                self._apply_prior(x)
+            if pk.predict(self._S, x, bool(return_conf), out) < 0:
+                raise ValueError(f"x has a non-finite entry: {x!r}")
         return (out[0], out[1]) if return_conf else out[0]
 
     @overload
@@ -240,7 +256,7 @@ class LWPR:
             for t in range(X.shape[0]):
                 out[t] = self.predict(X[t], return_conf=True)
         else:
-            pk.predict_many(self._F, self._ints, self._reals, X, return_conf, self._ws, out)
+            pk.predict_many(self._S, X, bool(return_conf), out)
         Y = np.ascontiguousarray(out[:, 0])
         return (Y, np.ascontiguousarray(out[:, 1])) if return_conf else Y
 
@@ -306,8 +322,7 @@ class LWPR:
         """An independent deep copy (prior functions are shared)."""
         new = _copy.copy(self)
         new.params = _copy.deepcopy(self.params)
-        for name in ("_metric", "_F", "_ints", "_reals", "_ws"):
-            setattr(new, name, getattr(self, name).copy())
+        new._S = self._S.copy()
         new._bind_views()
         return new
 
@@ -317,14 +332,9 @@ class LWPR:
     # ------------------------------------------------------------------ internals
     @staticmethod
     def _vector(v: Any, size: int, name: str) -> np.ndarray:
-        if (
-            type(v) is np.ndarray
-            and v.dtype is _FLOAT64
-            and v.shape == (size,)
-            and v.flags.c_contiguous
-        ):
-            return v  # the per-sample hot path: nothing to convert
-        a = np.ascontiguousarray(v, dtype=np.float64)
+        """``v`` as a new float64 vector of length ``size`` (``ValueError`` naming it if its
+        shape is wrong)."""
+        a = np.array(v, dtype=np.float64)
         if a.shape != (size,):
             raise ValueError(f"{name} has shape {a.shape}, expected ({size},)")
         return a
@@ -349,28 +359,24 @@ class LWPR:
         return a
 
     def _bind_views(self) -> None:
-        """Named views of the bundled kernel state."""
-        n_off, n_prm, n, m = kernels.N_OFF, rf.N_PRM, self.n_in, self.n_out
-        self._off = self._ints[:n_off]
-        self._counts = self._ints[n_off:].reshape(2, m)
-        self._norm_in = self._reals[n_prm : n_prm + n]
-        self._norm_out = self._reals[n_prm + n : n_prm + n + m]
-        self._stats = self._reals[n_prm + n + m :]
+        """Named views of the state buffer (again after it is replaced)."""
+        v = state.views(self._S)
+        self._F, self._counts, self._off, self._stats = v.F, v.counts, v.off, v.stats
+        self._norm_in, self._norm_out = v.norm_in, v.norm_out
 
     def _grow(self) -> None:
         self._ensure_capacity(2 * self._F.shape[1])
 
     def _ensure_capacity(self, cap: int) -> None:
         if cap > self._F.shape[1]:
-            grown = np.zeros((self.n_out, cap, self._F.shape[2]))
-            grown[:, : self._F.shape[1]] = self._F
-            self._F = grown
+            self._S = state.grown(self._S, cap)
+            self._bind_views()
 
     def _apply_prior(self, x: np.ndarray) -> None:
         """Algorithm 1: a prior RF at x for every output without an RF activated > w_gen."""
         self._check_range(x, self._norm_in, "x")
         w_max = np.empty(self.n_out)
-        pk.max_weights(self._F, self._ints, self._reals, x, self._ws, w_max)
+        pk.max_weights(self._S, x, w_max)
         need = w_max <= self.params.w_gen
         if self.params.max_rfs is not None:
             need &= self._counts[0] < self.params.max_rfs
@@ -383,16 +389,5 @@ class LWPR:
         self._ensure_capacity(int(self._counts[0].max()) + 2)
         for d in np.flatnonzero(need):
             slopes = jac[d] * self._norm_in / self._norm_out[d]
-            kernels.init_prior_rf(
-                self._F[d],
-                self._counts[0, d],
-                self._off,
-                self.n_in,
-                xn,
-                y0[d] / self._norm_out[d],
-                slopes,
-                self._prior_weight,
-                self._metric,
-                self._reals[: rf.N_PRM],
-            )
-            self._counts[0, d] += 1
+            b0 = y0[d] / self._norm_out[d]
+            prior_kernel.init_prior_rf(self._S, int(d), xn, b0, slopes, self._prior_weight)

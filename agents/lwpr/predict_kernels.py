@@ -1,8 +1,8 @@
 """Model-level numba kernels of prediction: eq. (11) over all outputs and RFs, one query or many.
 
-The state arrays are those of :mod:`agents.lwpr.kernels` (which also holds the update); the
-entry points re-wrap them with :func:`agents.lwpr.kernels.unowned`, so the per-RF loop makes no
-reference-counting traffic. :func:`max_weights` gives each output's largest activation, which
+The kernels take the model's state buffer whole, as those of :mod:`agents.lwpr.kernels` (which
+also holds the update), and index raw pointers: the per-RF loop makes no array views and no
+reference-counting calls. :func:`max_weights` gives each output's largest activation, which
 the prior (Algorithm 1) uses to decide where a new RF is needed.
 """
 
@@ -10,16 +10,11 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from numba import njit, types
 
-from agents.lwpr.kernels import (
-    ERR_X,
-    _normalised,
-    all_finite,
-    unbundle,
-    unowned,
-    unowned_int,
-)
+from agents.lwpr.kernels import ERR_SHAPE, ERR_X, all_finite, normalised, parts
+from agents.lwpr.kernels import update as update_kernel
+from agents.lwpr.ptr import as_int64, data_ptr, ptr_add
 from agents.lwpr.rf import (
     BETA,
     BETA0,
@@ -40,45 +35,50 @@ from agents.lwpr.rf import (
     WS_S,
     WS_XMZ,
     WS_XU,
+    WS_YTARGET,
     activation,
     project,
     q_limit,
 )
+from agents.lwpr.state import HDR_N, HDR_NOUT
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
-    """Prediction (11) of one output with its confidence (predictive standard deviation)."""
-    xc = ws[WS_XMZ]
-    xu = ws[WS_XU]
-    s = ws[WS_S]
+def _predict_output(F, base, stride, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws, nn):
+    """Prediction (11) of one output (RF rows ``base + k * stride``) with its confidence
+    (predictive standard deviation)."""
+    xc = ptr_add(ws, WS_XMZ * nn)
+    xu = ptr_add(ws, WS_XU * nn)
+    s = ptr_add(ws, WS_S * nn)
+    dx = ptr_add(ws, WS_YTARGET * nn)
     q_max = q_limit(cutoff)
     sum_w = 0.0
     sum_wy = 0.0
     sum_wyy = 0.0
     sum_conf = 0.0
+    otrust, onreg, ond, om = off[TRUST], off[N_REG], off[N_DATA], off[MEAN_X]
+    ob0, ob = off[BETA0], off[BETA]
     for k in range(nk):
-        w = activation(Fd, k, off, n, xn, diag, kernel, q_max, xu)[0]
-        if w <= cutoff or Fd[k, off[TRUST]] == 0.0:
+        r = base + k * stride
+        w = activation(F, r, off, n, xn, diag, kernel, q_max, dx)[0]
+        if w <= cutoff or F[r + otrust] == 0.0:
             continue
-        nr = int(Fd[k, off[N_REG]])
-        if Fd[k, off[N_DATA] + nr - 1] <= 2.0 * n:
+        nr = int(F[r + onreg])
+        if F[r + ond + nr - 1] <= 2.0 * n:
             nr -= 1
-        om = off[MEAN_X]
         for i in range(n):
-            xc[i] = xn[i] - Fd[k, om + i]
-        project(Fd, k, off, n, nr, xc, xu, s)
-        yk = Fd[k, off[BETA0]]
-        ob = off[BETA]
+            xc[i] = xn[i] - F[r + om + i]
+        project(F, r, off, n, nr, xc, xu, s)
+        yk = F[r + ob0]
         for i in range(nr):
-            yk += s[i] * Fd[k, ob + i]
+            yk += s[i] * F[r + ob + i]
         if with_conf:
             sig2 = 0.0
             for i in range(nr):
-                sig2 += s[i] * s[i] / Fd[k, off[SSS2] + i]
+                sig2 += s[i] * s[i] / F[r + off[SSS2] + i]
             sig2 = (
-                Fd[k, off[SUM_ECV2] + nr - 1]
-                / (Fd[k, off[SUM_W] + nr - 1] - Fd[k, off[SSP]])
+                F[r + off[SUM_ECV2] + nr - 1]
+                / (F[r + off[SUM_W] + nr - 1] - F[r + off[SSP]])
                 * (1.0 + w * sig2)
             )
             sum_wyy += w * yk * yk
@@ -93,65 +93,107 @@ def _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
 
 
 @njit(cache=True, error_model="numpy")
-def _predict_specialised(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws):
+def _predict_specialised(F, base, stride, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws, nn):
     """:func:`_predict_output` with the flags of the Gaussian kernel's four cases as constants:
     the compiler then drops their branches from the per-RF loop, which halves its time."""
-    if kernel == KERNEL_GAUSSIAN:
+    g = KERNEL_GAUSSIAN
+    if kernel == g:
         if diag:
             if with_conf:
-                return _predict_output(Fd, nk, off, n, xn, cutoff, True, KERNEL_GAUSSIAN, True, ws)
-            return _predict_output(Fd, nk, off, n, xn, cutoff, True, KERNEL_GAUSSIAN, False, ws)
+                return _predict_output(
+                    F, base, stride, nk, off, n, xn, cutoff, True, g, True, ws, nn
+                )
+            return _predict_output(F, base, stride, nk, off, n, xn, cutoff, True, g, False, ws, nn)
         if with_conf:
-            return _predict_output(Fd, nk, off, n, xn, cutoff, False, KERNEL_GAUSSIAN, True, ws)
-        return _predict_output(Fd, nk, off, n, xn, cutoff, False, KERNEL_GAUSSIAN, False, ws)
-    return _predict_output(Fd, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws)
+            return _predict_output(F, base, stride, nk, off, n, xn, cutoff, False, g, True, ws, nn)
+        return _predict_output(F, base, stride, nk, off, n, xn, cutoff, False, g, False, ws, nn)
+    return _predict_output(F, base, stride, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws, nn)
 
 
 @njit(cache=True, error_model="numpy")
-def predict(F_, ints_, reals_, x, with_conf, ws_, out):
-    """Prediction of all outputs at ``x`` into ``out[0]``, confidence into ``out[1]``;
-    returns ``ERR_X`` if x is not finite, else 0."""
-    n = x.shape[0]
-    if not all_finite(x):
+def _predict_row(p, x, with_conf, out):
+    """:func:`predict` on pointers: ``out[d]`` the prediction, ``out[n_out + d]`` the
+    confidence of output ``d``."""
+    _, off, counts, prm, norm_in, norm_out, ws, F, n, n_out, nn, cap, stride = parts(p)
+    if not all_finite(x, n):
         return ERR_X
-    n_out = out.shape[1]
-    F, ints, reals, ws = unowned(F_), unowned_int(ints_), unowned(reals_), unowned(ws_)
-    off, counts, prm, norm_in, norm_out, _ = unbundle(ints, reals, n, n_out)
     cutoff = prm[PRM_CUTOFF]
-    xn = _normalised(x, norm_in, ws)
+    xn = normalised(x, norm_in, ws, nn, n)
     diag = prm[PRM_DIAG_ONLY] != 0.0
     kernel = int(prm[PRM_KERNEL])
     for d in range(n_out):
         y, c = _predict_specialised(
-            F[d], counts[0, d], off, n, xn, cutoff, diag, kernel, with_conf, ws
-        )
-        out[0, d] = y * norm_out[d]
-        out[1, d] = c * norm_out[d]
+            F, d * cap * stride, stride, counts[d], off, n, xn, cutoff, diag, kernel,
+            with_conf, ws, nn,
+        )  # fmt: skip
+        out[d] = y * norm_out[d]
+        out[n_out + d] = c * norm_out[d]
     return 0
 
 
 @njit(cache=True, error_model="numpy")
-def predict_many(F, ints, reals, X, with_conf, ws, out):
-    """Row-wise :func:`predict` of ``X`` into ``out[t]`` (shape ``(N, 2, n_out)``)."""
-    Xu, outu = unowned(X), unowned(out)  # rows without reference counting
-    for t in range(X.shape[0]):
-        predict(F, ints, reals, Xu[t], with_conf, ws, outu[t])
+def predict(S, x, with_conf, out):
+    """Prediction of all outputs at ``x`` into ``out[0]``, confidence into ``out[1]``
+    (``S``: the model state, :mod:`agents.lwpr.state`); returns ``ERR_X`` if x is not
+    finite, ``ERR_SHAPE`` if x or out does not fit the model, else 0."""
+    p = data_ptr(S)
+    h = as_int64(p)
+    if x.shape[0] != h[HDR_N] or out.shape != (2, h[HDR_NOUT]):
+        return ERR_SHAPE
+    return _predict_row(p, data_ptr(x), with_conf, data_ptr(out))
 
 
 @njit(cache=True, error_model="numpy")
-def max_weights(F_, ints_, reals_, x, ws_, out):
-    """Largest activation (10) of each output's RFs at ``x``."""
-    n = x.shape[0]
-    F, ints, reals, ws = unowned(F_), unowned_int(ints_), unowned(reals_), unowned(ws_)
-    off, counts, prm, norm_in, _, _ = unbundle(ints, reals, n, out.shape[0])
-    xn = _normalised(x, norm_in, ws)
+def predict_many(S, X, with_conf, out):
+    """Row-wise :func:`predict` of ``X`` into ``out[t]`` (shape ``(N, 2, n_out)``); returns
+    ``ERR_SHAPE`` if the shapes do not fit the model, else 0."""
+    p = data_ptr(S)
+    h = as_int64(p)
+    n, n_out = h[HDR_N], h[HDR_NOUT]
+    if X.shape[1] != n or out.shape != (X.shape[0], 2, n_out):
+        return ERR_SHAPE
+    xp, op = data_ptr(X), data_ptr(out)
+    for t in range(X.shape[0]):
+        _predict_row(p, ptr_add(xp, t * n), with_conf, ptr_add(op, t * 2 * n_out))
+    return 0
+
+
+@njit(cache=True, error_model="numpy")
+def max_weights(S, x_, out_):
+    """Largest activation (10) of each output's RFs at ``x`` into ``out``; ``ERR_SHAPE`` if
+    x or out does not fit the model, else 0."""
+    p = data_ptr(S)
+    _, off, counts, prm, norm_in, _, ws, F, n, n_out, nn, cap, stride = parts(p)
+    if x_.shape[0] != n or out_.shape[0] != n_out:
+        return ERR_SHAPE
+    x, out = data_ptr(x_), data_ptr(out_)
+    xn = normalised(x, norm_in, ws, nn, n)
     diag = prm[PRM_DIAG_ONLY] != 0.0
     kernel = int(prm[PRM_KERNEL])
     q_max = q_limit(prm[PRM_W_GEN])  # only compared with w_gen
-    dxs = ws[WS_DX]
-    for d in range(out.shape[0]):
+    dxs = ptr_add(ws, WS_DX * nn)
+    for d in range(n_out):
         wm = 0.0
-        Fd = F[d]
-        for k in range(counts[0, d]):
-            wm = max(wm, activation(Fd, k, off, n, xn, diag, kernel, q_max, dxs)[0])
+        for k in range(counts[d]):
+            r = (d * cap + k) * stride
+            wm = max(wm, activation(F, r, off, n, xn, diag, kernel, q_max, dxs)[0])
         out[d] = wm
+    return 0
+
+
+_VEC = types.float64[::1]
+_STRICT: list[bool] = []
+
+
+def strict_entry_points() -> None:
+    """Compile (or load) the per-call kernels :func:`agents.lwpr.kernels.update` and
+    :func:`predict` for float64 C-contiguous vectors only, and let numba compile nothing else
+    for them: other arguments then raise ``TypeError`` at dispatch, which
+    :class:`agents.lwpr.LWPR` answers by converting them, instead of each new argument type
+    costing a compilation. Done once per process."""
+    if not _STRICT:
+        update_kernel.compile((_VEC, _VEC, _VEC, _VEC))
+        update_kernel.disable_compile()
+        predict.compile((_VEC, _VEC, types.boolean, types.float64[:, ::1]))
+        predict.disable_compile()
+        _STRICT.append(True)

@@ -1,8 +1,12 @@
 """Update steps of one receptive field (RF), compiled with numba.
 
-Each function works on one packed RF row ``F[k]`` (see :mod:`agents.lwpr.layout`) in the normalised
-input/output space, in the order of the reference library (Klanke, Vijayakumar & Schaal 2008;
-Vijayakumar, D'Souza & Schaal 2005, "Incremental online learning in high dimensions"):
+Each function works on one packed RF row (see :mod:`agents.lwpr.layout`) in the normalised
+input/output space: ``F`` is the data pointer of the model's RF rows (:mod:`agents.lwpr.ptr`),
+``r`` the index of the row's first entry and ``off`` the field offsets, so that field ``X`` of
+the RF is ``F[r + off[X] + i]``; vectors (``xn``, scratch) are pointers too. Nothing here makes
+an array view, hence no reference counting and no wrap-around checks per RF. The steps, in
+the order of the reference library (Klanke, Vijayakumar & Schaal 2008; Vijayakumar, D'Souza
+& Schaal 2005, "Incremental online learning in high dimensions"):
 
 1. :func:`activation`: kernel weight (10) and its derivatives in the squared distance.
 2. :func:`update_means`: weighted means of x and y (the offset ``beta0``).
@@ -18,10 +22,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
-from agents.lwpr.layout import FIELD_INDEX
+from agents.lwpr.layout import FIELD_INDEX, FIELDS
 
 # Field slots in the offsets array (compile-time constants for numba).
 C = FIELD_INDEX["c"]
@@ -52,6 +55,7 @@ SSP = FIELD_INDEX["SSp"]
 W = FIELD_INDEX["w"]
 TRUST = FIELD_INDEX["trustworthy"]
 N_REG = FIELD_INDEX["n_reg"]
+N_FIELDS = len(FIELDS)  # slot of the row length (stride) in the offsets
 
 # Slots of the numeric parameter vector built by LWPRParams.
 PRM_W_GEN = 0
@@ -75,34 +79,53 @@ N_PRM = 16
 KERNEL_GAUSSIAN = 0
 KERNEL_BISQUARE = 1
 
-# Rows of the workspace (scratch vectors of length n * n, see :func:`workspace`).
+# Rows of the workspace (scratch vectors of length n * n, :mod:`agents.lwpr.state`).
 WS_XN, WS_XMZ, WS_XRES, WS_YRES, WS_ECV, WS_YTARGET, WS_XU = 0, 1, 2, 3, 4, 5, 6
 WS_DWDM, WS_DJ2DM, WS_DDWDMDM, WS_DDJ2DMDM, WS_DX, WS_PS, WS_PSE, WS_S = range(7, 15)
 N_WS = 15
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def activation(F, k, off, n, xn, diag, kernel, q_max, dxs):
+def activation(F, r, off, n, xn, diag, kernel, q_max, dxs):
     """Kernel weight (10) ``w`` of ``xn`` and ``dw/dq``, ``d2w/dq2`` in ``q = dx' D dx``.
 
     Weights the caller would discard anyway (``q > q_max``, see :func:`q_limit`) are returned
-    as exact zeros without evaluating the exponential. ``dxs`` is scratch of length ``n``
-    (``dx = xn - c``, computed once for a full metric)."""
-    oc = off[C]
-    od = off[D]
+    as exact zeros without evaluating the exponential. ``dxs`` (length ``n``) receives
+    ``dx = xn - c``, computed once per RF (the metric step reuses it)."""
+    oc = r + off[C]
+    od = r + off[D]
+    for j in range(n):
+        dxs[j] = xn[j] - F[oc + j]
     q = 0.0
     if diag:
         for i in range(n):
-            dxi = xn[i] - F[k, oc + i]
-            q += dxi * dxi * F[k, od + i]
+            q += dxs[i] * dxs[i] * F[od + i]
     else:
-        for j in range(n):
-            dxs[j] = xn[j] - F[k, oc + j]
-        for i in range(n):
+        # rows of D four at a time: independent sums, each in the order of j (as one at a time)
+        i = 0
+        while i + 4 <= n:
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            a3 = 0.0
+            r0 = od + i * n
+            for j in range(n):
+                dj = dxs[j]
+                a0 += F[r0 + j] * dj
+                a1 += F[r0 + n + j] * dj
+                a2 += F[r0 + 2 * n + j] * dj
+                a3 += F[r0 + 3 * n + j] * dj
+            q += dxs[i] * a0
+            q += dxs[i + 1] * a1
+            q += dxs[i + 2] * a2
+            q += dxs[i + 3] * a3
+            i += 4
+        while i < n:
             acc = 0.0
             for j in range(n):
-                acc += F[k, od + i * n + j] * dxs[j]
+                acc += F[od + i * n + j] * dxs[j]
             q += dxs[i] * acc
+            i += 1
     if q > q_max:
         return 0.0, 0.0, 0.0
     if kernel == KERNEL_GAUSSIAN:
@@ -121,28 +144,28 @@ def q_limit(w_min):
 
 
 @njit(cache=True, error_model="numpy")
-def update_means(F, k, off, n, xn, yn, w, xmz):
+def update_means(F, r, off, n, xn, yn, w, xmz):
     """Forgetful weighted means of x (and variance) and y; writes ``x - mean`` into ``xmz``.
 
     Returns ``y - beta0``.
     """
-    swl = F[k, off[SUM_W]] * F[k, off[LAMBDA]]
+    swl = F[r + off[SUM_W]] * F[r + off[LAMBDA]]
     inv = 1.0 / (swl + w)
     om = off[MEAN_X]
     ov = off[VAR_X]
     for i in range(n):
-        mx = (swl * F[k, om + i] + w * xn[i]) * inv
-        F[k, om + i] = mx
+        mx = (swl * F[r + om + i] + w * xn[i]) * inv
+        F[r + om + i] = mx
         d = xn[i] - mx
         xmz[i] = d
-        F[k, ov + i] = (swl * F[k, ov + i] + w * d * d) * inv
-    b0 = (swl * F[k, off[BETA0]] + w * yn) * inv
-    F[k, off[BETA0]] = b0
+        F[r + ov + i] = (swl * F[r + ov + i] + w * d * d) * inv
+    b0 = (swl * F[r + off[BETA0]] + w * yn) * inv
+    F[r + off[BETA0]] = b0
     return yn - b0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def project(F, k, off, n, nreg, x, xu, s):
+def project(F, r, off, n, nreg, x, xu, s):
     """PLS projections ``s`` (length ``nreg``) of the centred input ``x``; ``xu`` is scratch."""
     ou = off[U]
     op = off[P]
@@ -151,21 +174,21 @@ def project(F, k, off, n, nreg, x, xu, s):
     for j in range(nreg):
         sj = 0.0
         for i in range(n):
-            sj += F[k, ou + j * n + i] * xu[i]
+            sj += F[r + ou + j * n + i] * xu[i]
         s[j] = sj
         if j < nreg - 1:
             for i in range(n):
-                xu[i] -= F[k, op + j * n + i] * sj
+                xu[i] -= F[r + op + j * n + i] * sj
 
 
 @njit(cache=True, error_model="numpy")
-def update_regression(F, k, off, n, x, y, w, xres, yres, e_cv, ytarget, xu, s):
+def update_regression(F, r, off, n, x, y, w, xres, yres, e_cv, ytarget, xu, s):
     """One incremental PLS step with forgetting on the centred point (``x``, ``y``).
 
     Returns the RF's prediction after the step (offset included), the leave-one-out error
     of the projections in use and the training error.
     """
-    nreg = int(F[k, off[N_REG]])
+    nreg = int(F[r + off[N_REG]])
     ou, op, osxy, ossx = off[U], off[P], off[SXY], off[SSX]
     oss2, ossy, obeta, olam = off[SSS2], off[SSY], off[BETA], off[LAMBDA]
     osw, os_, ond, oecv = off[SUM_W], off[S], off[N_DATA], off[SUM_ECV2]
@@ -176,17 +199,17 @@ def update_regression(F, k, off, n, x, y, w, xres, yres, e_cv, ytarget, xu, s):
     for j in range(nreg):
         sj = 0.0
         for i in range(n):
-            sj += F[k, ou + j * n + i] * xres[j * n + i]
-        F[k, os_ + j] = sj
+            sj += F[r + ou + j * n + i] * xres[j * n + i]
+        F[r + os_ + j] = sj
         if j < nreg - 1:
             for i in range(n):
-                xres[(j + 1) * n + i] = xres[j * n + i] - F[k, op + j * n + i] * sj
+                xres[(j + 1) * n + i] = xres[j * n + i] - F[r + op + j * n + i] * sj
 
     acc = 0.0
     for j in range(nreg):
-        acc += F[k, obeta + j] * F[k, os_ + j]
+        acc += F[r + obeta + j] * F[r + os_ + j]
         yres[j] = acc
-        F[k, osw + j] = F[k, osw + j] * F[k, olam + j] + w
+        F[r + osw + j] = F[r + osw + j] * F[r + olam + j] + w
         e_cv[j] = y - acc
     ytarget[0] = y
     for j in range(nreg - 1):
@@ -194,111 +217,104 @@ def update_regression(F, k, off, n, x, y, w, xres, yres, e_cv, ytarget, xu, s):
 
     ws2_ss2 = 0.0
     for j in range(nreg):
-        lam = F[k, olam + j]
+        lam = F[r + olam + j]
         lam_slow = 0.9 + 0.1 * lam
         wyt = w * ytarget[j]
-        sj = F[k, os_ + j]
+        sj = F[r + os_ + j]
         wsj = w * sj
         unorm = 0.0
         for i in range(n):
-            v = F[k, osxy + j * n + i] * lam_slow + wyt * xres[j * n + i]
-            F[k, osxy + j * n + i] = v
+            v = F[r + osxy + j * n + i] * lam_slow + wyt * xres[j * n + i]
+            F[r + osxy + j * n + i] = v
             unorm += v * v
         if unorm > 1e-24:
             unorm = 1.0 / math.sqrt(unorm)
             for i in range(n):
-                F[k, ou + j * n + i] = unorm * F[k, osxy + j * n + i]
-        ss2 = lam * F[k, oss2 + j] + sj * wsj
-        F[k, oss2 + j] = ss2
-        F[k, ossy + j] = lam * F[k, ossy + j] + ytarget[j] * wsj
+                F[r + ou + j * n + i] = unorm * F[r + osxy + j * n + i]
+        ss2 = lam * F[r + oss2 + j] + sj * wsj
+        F[r + oss2 + j] = ss2
+        F[r + ossy + j] = lam * F[r + ossy + j] + ytarget[j] * wsj
         inv = 1.0 / ss2
-        F[k, obeta + j] = F[k, ossy + j] * inv
+        F[r + obeta + j] = F[r + ossy + j] * inv
         for i in range(n):
-            v = lam * F[k, ossx + j * n + i] + wsj * xres[j * n + i]
-            F[k, ossx + j * n + i] = v
-            F[k, op + j * n + i] = v * inv
+            v = lam * F[r + ossx + j * n + i] + wsj * xres[j * n + i]
+            F[r + ossx + j * n + i] = v
+            F[r + op + j * n + i] = v * inv
         ws2_ss2 += wsj * wsj * inv
-    F[k, off[SSP]] = F[k, olam + nreg - 1] * F[k, off[SSP]] + ws2_ss2
+    F[r + off[SSP]] = F[r + olam + nreg - 1] * F[r + off[SSP]] + ws2_ss2
 
-    project(F, k, off, n, nreg, x, xu, s)
+    project(F, r, off, n, nreg, x, xu, s)
     for j in range(nreg):
-        F[k, os_ + j] = s[j]
+        F[r + os_ + j] = s[j]
 
     # the last projection is used only once it has seen more than 2 n points
-    n_use = nreg if F[k, ond + nreg - 1] > 2.0 * n else nreg - 1
+    n_use = nreg if F[r + ond + nreg - 1] > 2.0 * n else nreg - 1
     ypred = 0.0
     for j in range(n_use):
-        ypred += F[k, obeta + j] * F[k, os_ + j]
+        ypred += F[r + obeta + j] * F[r + os_ + j]
     e_cv_r = e_cv[n_use - 1] if n_use > 0 else y
     e = y - ypred
 
-    if F[k, ond] * (1.0 - F[k, olam]) > 0.1:
-        F[k, off[SUM_E2]] = F[k, off[SUM_E2]] * F[k, olam + nreg - 1] + w * e * e
+    if F[r + ond] * (1.0 - F[r + olam]) > 0.1:
+        F[r + off[SUM_E2]] = F[r + off[SUM_E2]] * F[r + olam + nreg - 1] + w * e * e
         for j in range(nreg):
-            F[k, oecv + j] = F[k, oecv + j] * F[k, olam + j] + w * e_cv[j] * e_cv[j]
+            F[r + oecv + j] = F[r + oecv + j] * F[r + olam + j] + w * e_cv[j] * e_cv[j]
 
-    if F[k, ond] > 2.0 * n:
-        F[k, off[TRUST]] = 1.0
-    return ypred + F[k, off[BETA0]], e_cv_r, e
+    if F[r + ond] > 2.0 * n:
+        F[r + off[TRUST]] = 1.0
+    return ypred + F[r + off[BETA0]], e_cv_r, e
 
 
 @njit(cache=True, error_model="numpy")
-def check_add_projection(F, k, off, n, prm):
+def check_add_projection(F, r, off, n, prm):
     """Add a PLS projection when the leave-one-out error of the last one fell below
     ``add_threshold`` times that of the one before, both projections having seen enough data.
     """
-    nreg = int(F[k, off[N_REG]])
+    nreg = int(F[r + off[N_REG]])
     if nreg >= n or nreg < 2:
         return
     osw, oecv, ond, olam = off[SUM_W], off[SUM_ECV2], off[N_DATA], off[LAMBDA]
-    mse_last = F[k, oecv + nreg - 1] / F[k, osw + nreg - 1] + 1e-10
-    mse_prev = F[k, oecv + nreg - 2] / F[k, osw + nreg - 2] + 1e-10
+    mse_last = F[r + oecv + nreg - 1] / F[r + osw + nreg - 1] + 1e-10
+    mse_prev = F[r + oecv + nreg - 2] / F[r + osw + nreg - 2] + 1e-10
     if (
         mse_last < prm[PRM_ADD_THRESHOLD] * mse_prev
-        and F[k, ond + nreg - 1] > 0.99 * F[k, ond]
-        and F[k, ond + nreg - 1] * (1.0 - F[k, olam + nreg - 1]) > 0.5
+        and F[r + ond + nreg - 1] > 0.99 * F[r + ond]
+        and F[r + ond + nreg - 1] * (1.0 - F[r + olam + nreg - 1]) > 0.5
     ):
-        F[k, off[SSS2] + nreg] = prm[PRM_INIT_S2]
-        F[k, off[U] + nreg * n + nreg] = 1.0
-        F[k, off[P] + nreg * n + nreg] = 1.0
-        F[k, osw + nreg] = 1e-10
-        F[k, olam + nreg] = prm[PRM_INIT_LAMBDA]
-        F[k, off[N_REG]] = nreg + 1
-        F[k, off[SSP]] = 0.0
+        F[r + off[SSS2] + nreg] = prm[PRM_INIT_S2]
+        F[r + off[U] + nreg * n + nreg] = 1.0
+        F[r + off[P] + nreg * n + nreg] = 1.0
+        F[r + osw + nreg] = 1e-10
+        F[r + olam + nreg] = prm[PRM_INIT_LAMBDA]
+        F[r + off[N_REG]] = nreg + 1
+        F[r + off[SSP]] = 0.0
 
 
 @njit(cache=True, error_model="numpy")
-def init_rf(F, k, off, n, xn, beta0, nreg, metric, prm):
-    """Reset RF ``k`` to a new RF centred at ``xn`` with offset ``beta0``, ``nreg`` projections
-    along the first input axes, and the distance metric D, its factor M and the learning
-    rates from the rows of ``metric`` (flattened n*n each, or their diagonals for a
-    ``diag_only`` model)."""
-    F[k, :] = 0.0
+def init_rf(F, r, off, n, xn, beta0, nreg, metric, ms, prm):
+    """Reset the RF at row ``r`` to a new RF centred at ``xn`` with offset ``beta0``, ``nreg``
+    projections along the first input axes, and the distance metric D, its factor M and the
+    learning rates from ``metric``: three rows ``ms`` apart (flattened n*n each, or their
+    diagonals for a ``diag_only`` model)."""
+    for i in range(off[N_FIELDS]):
+        F[r + i] = 0.0
     diag = prm[PRM_DIAG_ONLY] != 0.0
     for i in range(n if diag else n * n):
-        F[k, off[D] + i] = metric[0, i]
-        F[k, off[M] + i] = metric[1, i]
-        F[k, off[ALPHA] + i] = metric[2, i]
+        F[r + off[D] + i] = metric[i]
+        F[r + off[M] + i] = metric[ms + i]
+        F[r + off[ALPHA] + i] = metric[2 * ms + i]
     for a in range(n):
         for b in range(a, a + 1 if diag else n):
             ij = a if diag else a * n + b
-            F[k, off[B] + ij] = math.log(F[k, off[ALPHA] + ij] + 1e-10)
+            F[r + off[B] + ij] = math.log(F[r + off[ALPHA] + ij] + 1e-10)
     for i in range(n):
-        F[k, off[C] + i] = xn[i]
-    F[k, off[BETA0]] = beta0
-    F[k, off[N_REG]] = nreg
+        F[r + off[C] + i] = xn[i]
+    F[r + off[BETA0]] = beta0
+    F[r + off[N_REG]] = nreg
     for i in range(nreg):
-        F[k, off[SSS2] + i] = prm[PRM_INIT_S2]
-        F[k, off[U] + i * n + i] = 1.0
-        F[k, off[P] + i * n + i] = 1.0
-        F[k, off[SUM_W] + i] = 1e-10
-        F[k, off[N_DATA] + i] = 1e-10
-        F[k, off[LAMBDA] + i] = prm[PRM_INIT_LAMBDA]
-
-
-def workspace(n: int, metric: np.ndarray) -> np.ndarray:
-    """Scratch vectors for the kernels, one row each, followed by the three rows of the
-    initial ``metric`` (allocated once per model)."""
-    ws = np.zeros((N_WS + 3, n * n))
-    ws[N_WS:, : metric.shape[1]] = metric
-    return ws
+        F[r + off[SSS2] + i] = prm[PRM_INIT_S2]
+        F[r + off[U] + i * n + i] = 1.0
+        F[r + off[P] + i * n + i] = 1.0
+        F[r + off[SUM_W] + i] = 1e-10
+        F[r + off[N_DATA] + i] = 1e-10
+        F[r + off[LAMBDA] + i] = prm[PRM_INIT_LAMBDA]

@@ -21,8 +21,9 @@ def trained(**kw: object) -> LWPR:
     return m
 
 
-def raw_state(m: LWPR) -> list[bytes]:
-    return [m._F.tobytes(), m._ints.tobytes(), m._reals.tobytes()]
+def raw_state(m: LWPR) -> bytes:
+    """Every byte of the model's state buffer (header, parameters, workspace, RF rows)."""
+    return m._S.tobytes()
 
 
 @pytest.mark.parametrize("kw", [{}, {"diag_only": False, "meta": True}])
