@@ -57,43 +57,61 @@ def _dist_derivatives(
         dqa = 0.0  # (M dx)_a, the same for every m
         for i in range(a, n):
             dqa += dx[i] * F[ra + i]
-        for m in range(a, n):
-            rm = r + od + m * n
-            sum_aux = 0.0
-            sum_aux1 = 0.0
+        # entries (a, m) and (a, m + 1) together: two independent sums each, every sum in
+        # the order of i as for one entry at a time (so the results are the same)
+        m = a
+        while m < n:
+            m1 = m + 1 if m + 1 < n else m  # an odd last entry is computed twice
+            rm, rm1 = r + od + m * n, r + od + m1 * n
+            sa, sa1, sb, sb1 = 0.0, 0.0, 0.0, 0.0
             for i in range(a, n):
                 m_ai = F[ra + i]
-                sum_aux += F[rm + i] * m_ai  # D[i, m] (D is symmetric)
-                sum_aux1 += (2.0 if i == m else 1.0) * m_ai * m_ai
-            dq = dqa * (2.0 * dx[m])
-            ij = a * n + m
-            dwdm[ij] = dq * dwdq
-            dj2dm[ij] = 2.0 * pen2 * sum_aux
-            if meta:
-                ddwdmdm[ij] = ddwdqdq * dq * dq + 2.0 * dwdq * dx[m] * dx[m]
-                ddj2dmdm[ij] = 2.0 * pen2 * (F[rm + m] + sum_aux1)
+                sa += F[rm + i] * m_ai  # D[i, m] (D is symmetric)
+                sa1 += F[rm1 + i] * m_ai
+                if meta:
+                    sb += (2.0 if i == m else 1.0) * m_ai * m_ai
+                    sb1 += (2.0 if i == m1 else 1.0) * m_ai * m_ai
+            _derivative_entry(F, rm, a * n + m, m, dqa, sa, sb, dx, dwdq, ddwdqdq, meta, pen2,
+                              dwdm, dj2dm, ddwdmdm, ddj2dmdm)  # fmt: skip
+            _derivative_entry(F, rm1, a * n + m1, m1, dqa, sa1, sb1, dx, dwdq, ddwdqdq, meta,
+                              pen2, dwdm, dj2dm, ddwdmdm, ddj2dmdm)  # fmt: skip
+            m += 2
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _step_entry(F, r, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m):
-    """Gradient step (12) on one entry of M; with meta learning the incremental
-    delta-bar-delta rule (Sutton 1992) adapts its rate. A step larger than a tenth of the
-    largest entry of M is not taken; the rate is halved instead (reference safety rule)."""
-    oa = off[ALPHA]
+def _derivative_entry(
+    F, rm, ij, m, dqa, sum_aux, sum_aux1, dx, dwdq, ddwdqdq, meta, pen2, dwdm, dj2dm, ddwdmdm,
+    ddj2dmdm,
+):  # fmt: skip
+    """Entry ``ij`` = (a, m) of the derivatives of a full M from its sums (row ``rm`` of D)."""
+    dq = dqa * (2.0 * dx[m])
+    dwdm[ij] = dq * dwdq
+    dj2dm[ij] = 2.0 * pen2 * sum_aux
     if meta:
-        aux = meta_rate * trans_mul * djdm * F[r + off[HM] + ij]
+        ddwdmdm[ij] = ddwdqdq * dq * dq + 2.0 * dwdq * dx[m] * dx[m]
+        ddj2dmdm[ij] = 2.0 * pen2 * (F[rm + m] + sum_aux1)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _step_entry(F, ra, rb, rh, rm, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m):
+    """Gradient step (12) on entry ``ij`` of M (``ra``, ``rb``, ``rh``, ``rm``: where the RF's
+    alpha, b, h and M start in ``F``); with meta learning the incremental delta-bar-delta rule
+    (Sutton 1992) adapts its rate. A step larger than a tenth of the largest entry of M is not
+    taken; the rate is halved instead (reference safety rule)."""
+    if meta:
+        aux = meta_rate * trans_mul * djdm * F[rh + ij]
         aux = min(0.1, max(-0.1, aux))
-        b = min(10.0, max(-10.0, F[r + off[B] + ij] - aux))
-        F[r + off[B] + ij] = b
+        b = min(10.0, max(-10.0, F[rb + ij] - aux))
+        F[rb + ij] = b
         alpha = math.exp(b)
-        F[r + oa + ij] = alpha
+        F[ra + ij] = alpha
         aux = max(0.0, 1.0 - alpha * ddjdmdm * trans_mul)
-        F[r + off[HM] + ij] = F[r + off[HM] + ij] * aux - alpha * trans_mul * djdm
-    delta = F[r + oa + ij] * trans_mul * djdm
+        F[rh + ij] = F[rh + ij] * aux - alpha * trans_mul * djdm
+    delta = F[ra + ij] * trans_mul * djdm
     if delta > 0.1 * max_m:
-        F[r + oa + ij] *= 0.5
+        F[ra + ij] *= 0.5
     else:
-        F[r + off[M] + ij] -= delta
+        F[rm + ij] -= delta
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -168,6 +186,7 @@ def update_distance_metric(F, r, off, n, w, dwdq, ddwdqdq, e_cv, e, prm, scratch
         for b in range(a, a + 1 if diag else n):
             max_m = max(max_m, abs(F[r + om + (a if diag else a * n + b)]))
     meta_rate = prm[PRM_META_RATE]
+    ra, rb, rh, rmm = r + off[ALPHA], r + off[B], r + off[HM], r + off[M]
     for a in range(n):
         for b in range(a, a + 1 if diag else n):
             ij = a if diag else a * n + b
@@ -175,7 +194,7 @@ def update_distance_metric(F, r, off, n, w, dwdq, ddwdqdq, e_cv, e, prm, scratch
             ddjdmdm = 0.0
             if meta:
                 ddjdmdm = w_sw * ddj2dmdm[ij] + ddwdmdm[ij] * dj1dw + dwdm[ij] * dwdm[ij] * ddj1dwdw
-            _step_entry(F, r, off, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m)
+            _step_entry(F, ra, rb, rh, rmm, ij, djdm, ddjdmdm, meta, meta_rate, trans_mul, max_m)
     metric_from_factor(F, r, off, n, diag)
 
     for i in range(nreg):
