@@ -216,18 +216,18 @@ class LWPR:
         :param create: with a prior, apply Algorithm 1 (may create RFs); ``False`` never
             changes the model
         """
-        out = np.empty((2, self.n_out))
+        out = np.empty((2 if return_conf else 1, self.n_out))
         r = kernels.ERR_SHAPE
         if not (create and self._has_prior):
             try:  # as in update: one compiled call, other argument types converted below
-                r = pk.predict(self._S, x, return_conf, out)
+                r = pk.predict(self._S, x, out)
             except TypeError:
                 r = kernels.ERR_SHAPE
         if r < 0:
             x = self._vector(x, self.n_in, "x")
             if create and self._has_prior:
                 self._apply_prior(x)
-            if pk.predict(self._S, x, bool(return_conf), out) < 0:
+            if pk.predict(self._S, x, out) < 0:
                 raise ValueError(f"x has a non-finite entry: {x!r}")
         return (out[0], out[1]) if return_conf else out[0]
 

@@ -112,8 +112,8 @@ def _predict_specialised(F, base, stride, nk, off, n, xn, cutoff, diag, kernel, 
 
 @njit(cache=True, error_model="numpy")
 def _predict_row(p, x, with_conf, out):
-    """:func:`predict` on pointers: ``out[d]`` the prediction, ``out[n_out + d]`` the
-    confidence of output ``d``."""
+    """:func:`predict` on pointers: ``out[d]`` the prediction and, ``with_conf``,
+    ``out[n_out + d]`` the confidence of output ``d``."""
     _, off, counts, prm, norm_in, norm_out, ws, F, n, n_out, nn, cap, stride = parts(p)
     if not all_finite(x, n):
         return ERR_X
@@ -127,20 +127,25 @@ def _predict_row(p, x, with_conf, out):
             with_conf, ws, nn,
         )  # fmt: skip
         out[d] = y * norm_out[d]
-        out[n_out + d] = c * norm_out[d]
+        if with_conf:
+            out[n_out + d] = c * norm_out[d]
     return 0
 
 
 @njit(cache=True, error_model="numpy")
-def predict(S, x, with_conf, out):
-    """Prediction of all outputs at ``x`` into ``out[0]``, confidence into ``out[1]``
-    (``S``: the model state, :mod:`agents.lwpr.state`); returns ``ERR_X`` if x is not
-    finite, ``ERR_SHAPE`` if x or out does not fit the model, else 0."""
-    p = data_ptr(S)
+def predict(S, x, out):
+    """Prediction of all outputs at ``x`` into ``out[0]`` and, if ``out`` has a second row,
+    the confidence into ``out[1]`` (``S``: the model state, :mod:`agents.lwpr.state`; no
+    flag argument, which would cost its dispatch); returns ``ERR_X`` if x is not finite,
+    ``ERR_SHAPE`` if x or out does not fit the model, else 0."""
+    # pointers and shapes first: the arrays are then dead before any branch, so numba keeps
+    # no reference on them
+    p, xp, op = data_ptr(S), data_ptr(x), data_ptr(out)
+    n_x, rows, cols = x.shape[0], out.shape[0], out.shape[1]
     h = as_int64(p)
-    if x.shape[0] != h[HDR_N] or out.shape != (2, h[HDR_NOUT]):
+    if n_x != h[HDR_N] or cols != h[HDR_NOUT] or not 1 <= rows <= 2:
         return ERR_SHAPE
-    return _predict_row(p, data_ptr(x), with_conf, data_ptr(out))
+    return _predict_row(p, xp, rows == 2, op)
 
 
 @njit(cache=True, error_model="numpy")
@@ -194,6 +199,6 @@ def strict_entry_points() -> None:
     if not _STRICT:
         update_kernel.compile((_VEC, _VEC, _VEC, _VEC))
         update_kernel.disable_compile()
-        predict.compile((_VEC, _VEC, types.boolean, types.float64[:, ::1]))
+        predict.compile((_VEC, _VEC, types.float64[:, ::1]))
         predict.disable_compile()
         _STRICT.append(True)

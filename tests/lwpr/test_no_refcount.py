@@ -72,7 +72,7 @@ def test_the_detector_finds_views(fn: Callable) -> None:
     [
         ("update", kernels.update, (VEC, VEC, VEC, VEC)),
         ("update_many", kernels.update_many, (VEC, MAT, MAT, MAT, types.int64)),
-        ("predict", pk.predict, (VEC, VEC, types.boolean, MAT)),
+        ("predict", pk.predict, (VEC, VEC, MAT)),
         ("predict_many", pk.predict_many, (VEC, MAT, types.boolean, CUBE)),
         ("max_weights", pk.max_weights, (VEC, VEC, VEC)),
         (
@@ -98,5 +98,5 @@ def test_the_model_calls_the_kernels_with_these_signatures() -> None:
     m.predict_many(np.zeros((3, 2)))
     assert kernels.update.signatures == [(VEC, VEC, VEC, VEC)]
     assert (VEC, MAT, MAT, MAT, types.int64) in kernels.update_many.signatures
-    assert pk.predict.signatures == [(VEC, VEC, types.boolean, MAT)]
+    assert pk.predict.signatures == [(VEC, VEC, MAT)]
     assert (VEC, MAT, types.boolean, CUBE) in pk.predict_many.signatures
