@@ -202,7 +202,7 @@ def test_shipped_policies_are_safe_and_complete(name: str) -> None:
     assert meta["arrays"]["sha256"] == sha256_hex((folder / ARRAYS_FILE).read_bytes())
     assert meta["env"]["kwargs"]["Tc"] == meta["config"]["Tc"] == 8.0
     assert meta["env"]["kwargs"]["payload_kg"] == 0.0
-    assert meta["env"]["kwargs"]["plant"] == "ideal"
+    assert meta["env"]["kwargs"]["plant"] == "paper"  # the default preset
     assert meta["clock"] == {"dt": 0.001, "n_lead": 1000, "n_cycle": 8000}
     n_obs = 11 if meta["config"]["reference_only"] else 20
     assert (policy.network.n_obs, policy.network.n_actions) == (n_obs, 3)

@@ -8,8 +8,12 @@ no traceback.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+from agents.experiments.backends import BACKENDS
 
 #: Exceptions that mean "the user's input was wrong", answered with a message and rc 2.
 USER_ERRORS = (ValueError, TypeError, FileNotFoundError, NotADirectoryError, PermissionError)
@@ -44,3 +48,35 @@ def run_command(
     except KeyboardInterrupt:
         print(f"{parser.prog}: interrupted; files already written are complete", file=sys.stderr)
         return 130
+
+
+def add_size_arguments(
+    parser: argparse.ArgumentParser, quick: Mapping[str, int], full: Mapping[str, int]
+) -> None:
+    """``--quick``, ``--cycles``, ``--seeds`` and ``--babble-points`` of an experiment whose
+    sizes are ``quick`` and ``full`` (read back by :func:`chosen_size`)."""
+    parser.add_argument("--quick", action="store_true", help=f"small run: {dict(quick)}")
+    cycles, seeds, points = full["cycles"], full["seeds"], full["babble_points"]
+    parser.add_argument("--cycles", type=int, help=f"learning cycles per run (full: {cycles})")
+    parser.add_argument("--seeds", type=int, help=f"number of seeds 0..N-1 (full: {seeds})")
+    parser.add_argument("--babble-points", type=int, help=f"babbling points (full: {points:,})")
+
+
+def chosen_size(
+    args: argparse.Namespace, quick: Mapping[str, int], full: Mapping[str, int]
+) -> dict[str, Any]:
+    """The sizes: ``quick`` or ``full``, with each one the command line gives instead."""
+    size = dict(quick if args.quick else full)
+    for key in size:
+        value = getattr(args, key, None)
+        if value is not None:
+            size[key] = value
+    return size
+
+
+def add_backend_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--workers``, ``--backend`` and ``--address``: where a sweep's runs execute."""
+    workers = os.cpu_count() or 1
+    parser.add_argument("--workers", type=int, default=workers, help="parallel processes")
+    parser.add_argument("--backend", choices=BACKENDS, default="local", help="where runs execute")
+    parser.add_argument("--address", help="a running Ray cluster (auto or HOST:PORT), Ray only")

@@ -19,15 +19,19 @@ unless ``--out`` says otherwise.
 from __future__ import annotations
 
 import argparse
-import os
 import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from agents.experiments.backends import BACKENDS
-from agents.experiments.commands._common import make_parser, run_command
+from agents.experiments.commands._common import (
+    add_backend_arguments,
+    add_size_arguments,
+    chosen_size,
+    make_parser,
+    run_command,
+)
 from agents.files import check_output_path
 
 #: The quick mode: one seed, 10 learning cycles, 10,000 babbling points.
@@ -38,11 +42,8 @@ FULL = {"cycles": 50, "fixed_cycles": 5, "seeds": 3, "babble_points": 50_000}
 def build_parser() -> argparse.ArgumentParser:
     """The command's arguments."""
     p = make_parser("reproduce", __doc__)
-    p.add_argument("--quick", action="store_true", help=f"small run: {QUICK}")
-    p.add_argument("--cycles", type=int, help="learning cycles per run (full: 50)")
+    add_size_arguments(p, QUICK, FULL)
     p.add_argument("--fixed-cycles", type=int, help="cycles of each fixed-controller run (full: 5)")
-    p.add_argument("--seeds", type=int, help="number of seeds 0..N-1 (full: 3)")
-    p.add_argument("--babble-points", type=int, help="motor-babbling points (full: 50,000)")
     p.add_argument("--payload-kg", type=float, default=1.0, help="robustness payload (kg)")
     p.add_argument("--Tc", type=float, default=8.0, help="figure-8 period (s)")
     p.add_argument("--plant", default="paper", help="paper (default), literature, ideal or a .json")
@@ -50,9 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--kd", type=float, help="PD/FF/CT/LWPR-FF velocity gain (V s/rad)")
     keep = "keep the controllers' default gains even if the plant names its own"
     p.add_argument("--default-gains", action="store_true", help=keep)
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes")
-    p.add_argument("--backend", choices=BACKENDS, default="local", help="where the runs execute")
-    p.add_argument("--address", help="a running Ray cluster (auto or HOST:PORT), --backend ray")
+    add_backend_arguments(p)
     p.add_argument("--out", type=Path, help="output folder (default results/ or results/quick/)")
     p.add_argument("--readme", type=Path, help="also write the summary into this README")
     p.add_argument(
@@ -78,11 +77,7 @@ def _handle(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from agents.experiments.paper import Settings, reproduce
     from agents.experiments.paper.tables import claims_table
 
-    size = dict(QUICK if args.quick else FULL)
-    for key in size:
-        value = getattr(args, key)
-        if value is not None:
-            size[key] = value
+    size = chosen_size(args, QUICK, FULL)
     out = check_output_path(
         args.out or Path("results/quick" if args.quick else "results"), directory=True
     )

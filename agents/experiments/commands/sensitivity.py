@@ -15,13 +15,17 @@ and ``sensitivity.png`` to ``--out`` (default ``results/sensitivity`` or
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from agents.experiments.backends import BACKENDS
-from agents.experiments.commands._common import make_parser, run_command
+from agents.experiments.commands._common import (
+    add_backend_arguments,
+    add_size_arguments,
+    chosen_size,
+    make_parser,
+    run_command,
+)
 from agents.files import check_output_path
 
 #: Sizes: quick and full (both one seed).
@@ -32,15 +36,10 @@ FULL = {"cycles": 50, "fixed_cycles": 2, "seeds": 1, "babble_points": 50_000}
 def build_parser() -> argparse.ArgumentParser:
     """The command's arguments."""
     p = make_parser("sensitivity", __doc__)
-    p.add_argument("--quick", action="store_true", help=f"small run: {QUICK}")
-    p.add_argument("--cycles", type=int, help="learning cycles per run (full: 50)")
-    p.add_argument("--seeds", type=int, help="number of seeds 0..N-1 (full: 1)")
-    p.add_argument("--babble-points", type=int, help="motor-babbling points (full: 50,000)")
+    add_size_arguments(p, QUICK, FULL)
     p.add_argument("--plant", default="paper", help="the preset the variants change")
     p.add_argument("--only", nargs="+", metavar="VARIANT", help="run only these variants")
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes")
-    p.add_argument("--backend", choices=BACKENDS, default="local", help="where the runs execute")
-    p.add_argument("--address", help="a running Ray cluster (auto or HOST:PORT), --backend ray")
+    add_backend_arguments(p)
     p.add_argument("--out", type=Path, help="output folder")
     p.add_argument("--resume", action="store_true", help="reuse the runs saved in OUT")
     return p
@@ -51,10 +50,7 @@ def _handle(args: argparse.Namespace) -> int:
     from agents.experiments.paper.runs import plant_gains
     from agents.experiments.paper.sensitivity import VARIANTS, flips, run_sensitivity
 
-    size = dict(QUICK if args.quick else FULL)
-    for key in ("cycles", "seeds", "babble_points"):
-        if getattr(args, key) is not None:
-            size[key] = getattr(args, key)
+    size = chosen_size(args, QUICK, FULL)
     variants = list(VARIANTS)
     if args.only:
         known = {v.name for v in VARIANTS}
