@@ -128,6 +128,9 @@ class LWPRFFAgent(Agent):
     :param lwpr: overrides of :data:`LWPR_DEFAULTS` (any :class:`agents.lwpr.LWPRParams`
         field); not with ``init="load"``, whose model keeps its own.
     :param model_path: the model file for ``init="load"``.
+    :param reset_lambda: with ``init="mb"``, set every RF's forgetting factor back to
+        ``init_lambda`` after babbling (:meth:`agents.lwpr.LWPR.reset_forgetting`); off by
+        default, as the reference library's learner does nothing of the kind.
     :param babble_data: the motor-babbling data set for ``init="mb"``, a
         :class:`agents.babbling.BabblingData` or the path of its ``.npz`` (collect one with
         ``crs-gym babble`` or :func:`agents.experiments.babbling.collect_babbling`).
@@ -148,6 +151,7 @@ class LWPRFFAgent(Agent):
         lwpr: dict[str, Any] | None = None,
         model_path: str | None = None,
         babble_data: str | os.PathLike[str] | BabblingData | None = None,
+        reset_lambda: bool = False,
     ) -> None:
         super().__init__(spec)
         if not (isinstance(update_every, int | np.integer) and update_every >= 1):
@@ -167,6 +171,11 @@ class LWPRFFAgent(Agent):
             )
         if init != "mb" and babble_data is not None:
             raise ValueError(f"babble_data is only used with init='mb', not init={init!r}")
+        if not isinstance(reset_lambda, bool | np.bool_):
+            raise ValueError(f"reset_lambda={reset_lambda!r} must be True or False")
+        if reset_lambda and init != "mb":
+            raise ValueError(f"reset_lambda applies to init='mb' only, not init={init!r}")
+        self.reset_lambda = bool(reset_lambda)
         self.feedback = Feedback(kp, kd, spec.n_joints, damp_on_velocity=False)
         self.velocity = VelocityFilter(cutoff_hz, spec.dt, spec.n_joints)
         self.update_every = int(update_every)
@@ -208,6 +217,8 @@ class LWPRFFAgent(Agent):
             self.lwpr = LWPR(3 * n, n, prior=prior, prior_jacobian=prior_jacobian, **params)
         if babbling is not None:
             self.train(babbling)
+            if self.reset_lambda:
+                self.lwpr.reset_forgetting()
         self._k = 0
         self._qd_f = np.zeros(n)
 
@@ -224,6 +235,7 @@ class LWPRFFAgent(Agent):
             "prior_derivatives": self.prior_derivatives,
             "lwpr": self.lwpr_options,
             "model_path": self.model_path,
+            "reset_lambda": self.reset_lambda,
             **self._babble_config,
         }
 

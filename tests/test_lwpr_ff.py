@@ -157,6 +157,17 @@ def test_mb_init_trains_on_the_babbling_data(spec: ControlSpec, tmp_path: Path) 
     fit = agent.lwpr.predict_many(data.X, create=False)
     residual = np.sqrt(np.mean((fit - data.Y) ** 2, axis=0))
     assert np.all(residual < 0.5 * data.Y.std(axis=0))
+    # after babbling the RFs' forgetting factors have annealed above init_lambda; reset_lambda
+    # puts them back, which leaves the predictions as they are
+    init_lambda = agent.lwpr.params.init_lambda
+    assert all(np.median(agent.lwpr.rf_field(k, "lambda")[:, 0]) > init_lambda for k in range(3))
+    reset = make_agent("lwpr-ff", spec, init="mb", babble_data=data, reset_lambda=True)
+    for k in range(3):
+        np.testing.assert_array_equal(reset.lwpr.rf_field(k, "lambda"), init_lambda)
+        beta = agent.lwpr.rf_field(k, "beta")
+        np.testing.assert_array_equal(reset.lwpr.rf_field(k, "beta"), beta)
+    np.testing.assert_array_equal(reset.lwpr.predict_many(data.X[:50], create=False), fit[:50])
+    assert reset.config["reset_lambda"] is True
 
 
 @pytest.mark.parametrize(
@@ -167,6 +178,8 @@ def test_mb_init_trains_on_the_babbling_data(spec: ControlSpec, tmp_path: Path) 
         ({"update_every": 0}, r"update_every=0"),
         ({"learn_from_s": -1.0}, r"learn_from_s=-1.0 must be a finite time >= 0"),
         ({"learn_from_s": float("nan")}, r"learn_from_s=nan"),
+        ({"reset_lambda": True}, r"reset_lambda applies to init='mb' only, not init='rbd'"),
+        ({"reset_lambda": "false"}, r"reset_lambda='false' must be True or False"),
         ({"init": "load"}, r"needs model_path"),
         ({"lwpr": {"init_DD": 1.0}}, r"init_DD.*valid"),
         ({"lwpr": {"w_gen": 2.0}}, r"w_gen=2.0"),

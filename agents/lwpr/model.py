@@ -1,4 +1,8 @@
-"""The LWPR learner: per-output sets of locally linear PLS models (receptive fields)."""
+"""The LWPR learner: per-output sets of locally linear PLS models (receptive fields).
+
+Longer than 400 lines because it is the library's one public class: construction, the per-call
+and batch forms of update and predict with their input checks, the prior, save and load.
+"""
 
 from __future__ import annotations
 
@@ -124,6 +128,17 @@ class LWPR:
         (names in :data:`agents.lwpr.layout.FIELDS`), in the normalised spaces."""
         rows = self._F[output, : self._counts[0, output]]
         return layout.unpack(rows, self.n_in, bool(self.params.diag_only))[name]
+
+    def reset_forgetting(self, value: float | None = None) -> None:
+        """Set every RF's forgetting factors to ``value`` (default ``init_lambda``), to anneal
+        again towards ``final_lambda``, e.g. after motor babbling; raises ``ValueError``
+        outside (0, 1]."""
+        v = self.params.init_lambda if value is None else value
+        if not (isinstance(v, int | float) and 0.0 < v <= 1.0):
+            raise ValueError(f"value={value!r} must be a forgetting factor in (0, 1]")
+        lo, hi = self._off[layout.FIELD_INDEX["lambda"] : layout.FIELD_INDEX["lambda"] + 2]
+        for out in range(self.n_out):
+            self._F[out, : self._counts[0, out], lo:hi] = v
 
     # ------------------------------------------------------------------ learning
     def update(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:

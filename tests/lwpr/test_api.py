@@ -90,6 +90,25 @@ def test_copy_is_independent(trained: LWPR, state_of, same_state) -> None:
     assert c.n_data == trained.n_data + 100
 
 
+def test_reset_forgetting_sets_only_the_forgetting_factors(trained: LWPR) -> None:
+    model = trained.copy()
+    fields = ["lambda", "beta", "D", "n_data", "sum_w"]
+    before = {k: [trained.rf_field(o, f) for f in fields] for k, o in enumerate(range(2))}
+    assert np.median(before[0][0][:, 0]) > trained.params.init_lambda  # annealed by 3,000 points
+    with pytest.raises(ValueError, match=r"value=1.5 must be a forgetting factor in \(0, 1\]"):
+        model.reset_forgetting(1.5)
+    np.testing.assert_array_equal(model.rf_field(0, "lambda"), before[0][0])  # unchanged
+    model.reset_forgetting()
+    X, _ = sine_data(20, seed=9)
+    np.testing.assert_array_equal(model.predict_many(X), trained.copy().predict_many(X))
+    for out in range(2):
+        np.testing.assert_array_equal(model.rf_field(out, "lambda"), trained.params.init_lambda)
+        for f, old in zip(fields[1:], before[out][1:], strict=True):
+            np.testing.assert_array_equal(model.rf_field(out, f), old)
+    model.reset_forgetting(0.9)
+    np.testing.assert_array_equal(model.rf_field(1, "lambda"), 0.9)
+
+
 @pytest.mark.parametrize(
     ("x", "y", "match"),
     [

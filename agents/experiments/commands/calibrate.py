@@ -1,10 +1,12 @@
-"""Fit the paper plant's friction, compliance, dead zone, loss, delay and PD gains to Table 1.
+"""Fit the paper plant's friction, dead zone, transmission loss and PD gains to Table 1.
 
 ``crs-gym calibrate [--generations G] [--popsize P] [--workers W] [--out-plant JSON]
 [--out-report MD]``: CMA-ES on Table 1's six FF/CT joint errors only
-(:mod:`agents.experiments.calibrate`); writes the fitted plant as a preset file (load it with
-``gym.make(id, plant=PATH)``) and a report of each fitted value, its bound and the residual on
-each target.
+(:mod:`agents.experiments.calibrate`), from the ``literature`` preset; writes the fitted plant
+as a preset file with the gains chosen with it (load it with ``gym.make(id, plant=PATH)``; the
+shipped ``paper`` preset, ``crs_gym/data/plants/paper.json``, is such a file) and a report of
+each fitted value, its bound, the residual on each target and Table 1's sensitivity to what
+was not fitted.
 """
 
 from __future__ import annotations
