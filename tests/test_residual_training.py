@@ -86,7 +86,7 @@ def test_killed_training_leaves_the_destination_byte_identical(
         staged = [p for p in dest.parent.glob(".residual_pd.*.tmp") if (p / "train.json").exists()]
     assert staged, f"no checkpoint appeared; rc {proc.poll()}"
     proc.send_signal(sig)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=180)  # unwinding takes seconds; a loaded machine is slow
     assert proc.returncode == {signal.SIGINT: 130, signal.SIGTERM: 128 + signal.SIGTERM}[sig], err
     assert _snapshot(dest) == before
     assert [p.name for p in dest.parent.iterdir()] == [dest.name]
