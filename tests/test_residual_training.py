@@ -78,6 +78,9 @@ def test_killed_training_leaves_the_destination_byte_identical(
         env={**os.environ, "PYTHONPATH": str(REPO)},
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
+        # a shell that runs the tests in the background starts them with SIGINT ignored, which
+        # the child would inherit (and Python then installs no KeyboardInterrupt handler)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 120.0
     staged: list[Path] = []
@@ -86,7 +89,7 @@ def test_killed_training_leaves_the_destination_byte_identical(
         staged = [p for p in dest.parent.glob(".residual_pd.*.tmp") if (p / "train.json").exists()]
     assert staged, f"no checkpoint appeared; rc {proc.poll()}"
     proc.send_signal(sig)
-    _, err = proc.communicate(timeout=180)  # unwinding takes seconds; a loaded machine is slow
+    _, err = proc.communicate(timeout=60)
     assert proc.returncode == {signal.SIGINT: 130, signal.SIGTERM: 128 + signal.SIGTERM}[sig], err
     assert _snapshot(dest) == before
     assert [p.name for p in dest.parent.iterdir()] == [dest.name]
