@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from agents.experiments import calibrate as cal
-from agents.experiments.commands.calibrate import main
+from agents.experiments.commands.calibrate import build_parser, main
 from crs_gym.presets import load_plant, preset_path
 
 
@@ -22,6 +22,27 @@ def test_unit_cube_maps_onto_the_bounds() -> None:
     assert all(clipped[b.name] == b.high for b in cal.PARAMETERS)
     with pytest.raises(ValueError, match=f"x must hold {n} numbers"):
         cal.physical([0.5, 0.5])
+
+
+def test_the_gain_bound_is_an_option_and_reaches_the_preset(tmp_path, capsys) -> None:
+    wide = cal.parameters(800.0)
+    assert [b.high for b in wide if b.name.startswith("kp_")] == [800.0] * 3
+    assert [b for b in wide if not b.name.startswith("kp_")] == [
+        b for b in cal.PARAMETERS if not b.name.startswith("kp_")
+    ]
+    assert cal.physical(np.ones(len(wide)), wide)["kp_2"] == 800.0
+    values = cal.physical(np.full(len(wide), 0.5), wide)
+    fit = cal.Calibration(values, 0.1, {"ff": [1.0] * 3, "ct": [1.0] * 3}, [0.1], 8, {}, wide)
+    assert "within [25, 800] V/rad" in cal.preset_document(fit)["gains"]["source"]
+    assert "| kp_1 | 412.5 | [25, 800] |" in cal.report_markdown(fit)
+    with pytest.raises(ValueError, match=r"kp_max=20.0 must be a finite gain above 25 V/rad"):
+        cal.parameters(20.0)
+    rc = main(["--kp-max", "20", "--generations", "1", "--out-plant", str(tmp_path / "p.json"),
+               "--out-report", str(tmp_path / "r.md")])  # fmt: skip
+    assert rc == 2 and "kp_max=20.0 must be a finite gain" in capsys.readouterr().err
+    assert not (tmp_path / "p.json").exists()
+    parser_default = next(a.default for a in build_parser()._actions if a.dest == "kp_max")
+    assert parser_default == cal.KP_MAX
 
 
 def test_every_bound_lies_in_the_typical_range_the_base_preset_documents() -> None:

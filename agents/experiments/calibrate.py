@@ -2,7 +2,7 @@
 
 The only targets are Table 1's six numbers: the RMS joint error (deg) of FF and of CT per joint
 on the figure-8 at Tc = 8 s (FF 1.75 / 0.88 / 1.51, CT 1.82 / 1.05 / 1.78). A handful of
-physically bounded parameters (:data:`PARAMETERS`: the friction and dead-zone levels and the
+physically bounded parameters (:func:`parameters`: the friction and dead-zone levels and the
 per-joint position gains) are fitted with CMA-ES (Hansen's ``cma``) from the ``literature``
 preset, the population's runs in parallel processes. Table 2, Figs. 2-3 and the learning claims
 are held out: nothing here reads them. The controllers' nominal model stays as it is.
@@ -18,6 +18,7 @@ import json
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -51,19 +52,35 @@ class Bound:
     meaning: str
 
 
-#: The fitted parameters (8), each within the typical range the ``literature`` preset documents
-#: (friction, dead zone, loss); the gains within [25, 400] V/rad, with the drive's 3.6 N m/V and
-#: the joints' inertias closed loops of about 1 to 5 Hz.
-PARAMETERS: tuple[Bound, ...] = (
-    Bound("joint_coulomb_1", 0.0, 10.0, "N m", "link-side Coulomb friction, waist"),
-    Bound("joint_coulomb_2", 0.0, 10.0, "N m", "link-side Coulomb friction, shoulder"),
-    Bound("joint_coulomb_3", 0.0, 10.0, "N m", "link-side Coulomb friction, elbow"),
-    Bound("brush_drop", 0.3, 2.0, "V", "brush drop / amplifier dead zone, all joints"),
-    Bound("load_loss", 0.1, 0.4, "-", "transmission loss (1 - efficiency), all joints"),
-    Bound("kp_1", 25.0, 400.0, "V/rad", "position gain of FF's and CT's PD, waist"),
-    Bound("kp_2", 25.0, 400.0, "V/rad", "position gain of FF's and CT's PD, shoulder"),
-    Bound("kp_3", 25.0, 400.0, "V/rad", "position gain of FF's and CT's PD, elbow"),
-)
+#: The upper bound of the fitted gains (V/rad) by default; with the drive's 3.6 N m/V and the
+#: joints' inertias, gains from 25 to 400 V/rad are closed loops of about 1 to 5 Hz.
+KP_MAX = 400.0
+KP_MIN = 25.0
+
+
+def parameters(kp_max: float = KP_MAX) -> tuple[Bound, ...]:
+    """The fitted parameters (8): friction, dead zone and loss each within the typical range
+    the ``literature`` preset documents, and the per-joint gains within ``[25, kp_max]`` V/rad.
+
+    :raises ValueError: for a ``kp_max`` not above the lower bound.
+    """
+    if not (isinstance(kp_max, int | float) and KP_MIN < kp_max < np.inf):
+        raise ValueError(f"kp_max={kp_max!r} must be a finite gain above {KP_MIN:g} V/rad")
+    kp = [Bound(f"kp_{j}", KP_MIN, float(kp_max), "V/rad",
+                f"position gain of FF's and CT's PD, {name}")
+          for j, name in ((1, "waist"), (2, "shoulder"), (3, "elbow"))]  # fmt: skip
+    return (
+        Bound("joint_coulomb_1", 0.0, 10.0, "N m", "link-side Coulomb friction, waist"),
+        Bound("joint_coulomb_2", 0.0, 10.0, "N m", "link-side Coulomb friction, shoulder"),
+        Bound("joint_coulomb_3", 0.0, 10.0, "N m", "link-side Coulomb friction, elbow"),
+        Bound("brush_drop", 0.3, 2.0, "V", "brush drop / amplifier dead zone, all joints"),
+        Bound("load_loss", 0.1, 0.4, "-", "transmission loss (1 - efficiency), all joints"),
+        *kp,
+    )
+
+
+#: The default fitted parameters (:func:`parameters` with :data:`KP_MAX`).
+PARAMETERS: tuple[Bound, ...] = parameters()
 #: The effects not fitted, each switched off (or the gain changed) in turn by
 #: :func:`unfitted_sensitivity`: label -> plant override or ``kd`` change.
 UNFITTED: dict[str, dict[str, Any]] = {
@@ -77,12 +94,12 @@ UNFITTED: dict[str, dict[str, Any]] = {
 }
 
 
-def physical(x: Sequence[float]) -> dict[str, float]:
+def physical(x: Sequence[float], bounds: tuple[Bound, ...] = PARAMETERS) -> dict[str, float]:
     """Parameter name -> value for a point ``x`` of the unit cube (CMA-ES's search space)."""
     unit = np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0)
-    if unit.shape != (len(PARAMETERS),):
-        raise ValueError(f"x must hold {len(PARAMETERS)} numbers, got shape {unit.shape}")
-    return {b.name: b.low + u * (b.high - b.low) for b, u in zip(PARAMETERS, unit, strict=True)}
+    if unit.shape != (len(bounds),):
+        raise ValueError(f"x must hold {len(bounds)} numbers, got shape {unit.shape}")
+    return {b.name: b.low + u * (b.high - b.low) for b, u in zip(bounds, unit, strict=True)}
 
 
 def plant_of(values: dict[str, float]) -> dict[str, Any]:
@@ -134,9 +151,9 @@ def cost_of(rms: dict[str, list[float] | None]) -> float:
     return total
 
 
-def cost(x: Sequence[float]) -> float:
-    """:func:`cost_of` at unit-cube point ``x``."""
-    return cost_of(measure(physical(x)))
+def cost(x: Sequence[float], bounds: tuple[Bound, ...] = PARAMETERS) -> float:
+    """:func:`cost_of` at unit-cube point ``x`` of ``bounds``."""
+    return cost_of(measure(physical(x, bounds)))
 
 
 def _measure_change(args: tuple[dict[str, float], dict[str, Any]]) -> dict[str, list[float] | None]:
@@ -154,6 +171,7 @@ class Calibration:
     history: list[float]
     evaluations: int
     sensitivity: dict[str, dict[str, list[float] | None]]
+    bounds: tuple[Bound, ...] = PARAMETERS
 
 
 def calibrate(
@@ -162,22 +180,25 @@ def calibrate(
     seed: int = 0,
     workers: int = 2,
     report: Callable[[int, float], None] | None = None,
+    kp_max: float = KP_MAX,
 ) -> Calibration:
-    """Fit :data:`PARAMETERS` to :data:`TARGETS` with CMA-ES from the middle of the bounds,
-    then measure :func:`unfitted_sensitivity`'s changes at the best point.
+    """Fit :func:`parameters` to :data:`TARGETS` with CMA-ES from the middle of the bounds,
+    then measure each :data:`UNFITTED` change at the best point.
 
     :param generations: CMA-ES iterations.
     :param popsize: candidates per generation, evaluated ``workers`` at a time in processes.
     :param seed: CMA-ES's seed (the runs themselves use encoder-noise seed 0).
     :param report: called after each generation with its index and the best cost so far.
+    :param kp_max: the gains' upper bound (V/rad).
     """
     import cma
 
     for name, value in (("generations", generations), ("popsize", popsize), ("workers", workers)):
         if not (isinstance(value, int) and value >= 1):
             raise ValueError(f"{name}={value!r} must be an int >= 1")
+    bounds = parameters(kp_max)
     es = cma.CMAEvolutionStrategy(
-        [0.5] * len(PARAMETERS),
+        [0.5] * len(bounds),
         0.25,
         {"bounds": [0.0, 1.0], "popsize": popsize, "seed": seed + 1, "verbose": -9},
     )
@@ -186,7 +207,7 @@ def calibrate(
     with ProcessPoolExecutor(max_workers=workers) as pool:
         for g in range(generations):
             xs = es.ask()
-            fs = list(pool.map(cost, xs))
+            fs = list(pool.map(partial(cost, bounds=bounds), xs))
             es.tell(xs, fs)
             i = int(np.argmin(fs))
             if fs[i] < best_f:
@@ -194,11 +215,12 @@ def calibrate(
             history.append(best_f)
             if report is not None:
                 report(g, best_f)
-        values = physical(best_x)
+        values = physical(best_x, bounds)
         changes = [{}, *UNFITTED.values()]
         measured = list(pool.map(_measure_change, [(values, c) for c in changes]))
     sensitivity = dict(zip(UNFITTED, measured[1:], strict=True))
-    return Calibration(values, best_f, measured[0], history, generations * popsize, sensitivity)
+    evaluations = generations * popsize
+    return Calibration(values, best_f, measured[0], history, evaluations, sensitivity, bounds)
 
 
 def preset_document(cal: Calibration) -> dict[str, Any]:
@@ -206,7 +228,7 @@ def preset_document(cal: Calibration) -> dict[str, Any]:
     chosen with it (``gains``: read by the experiments, never by the controllers)."""
     doc = json.loads(preset_path(BASE_PRESET).read_text())
     fitted = plant_of(cal.values)
-    bounds = {b.name: b for b in PARAMETERS}
+    bounds = {b.name: b for b in cal.bounds}
     for key in ("joint_coulomb", "brush_drop", "load_loss"):
         b = bounds["joint_coulomb_1" if key == "joint_coulomb" else key]
         what = "joint_coulomb_1..3" if key == "joint_coulomb" else key
@@ -270,7 +292,7 @@ def report_markdown(cal: Calibration) -> str:
         "| parameter | value | bound | unit | meaning |",
         "|---|---|---|---|---|",
     ]
-    for b in PARAMETERS:
+    for b in cal.bounds:
         lines.append(f"| {b.name} | {cal.values[b.name]:.4g} | [{b.low:g}, {b.high:g}] | "
                      f"{b.unit} | {b.meaning} |")  # fmt: skip
     lines += ["", f"kd = {KD:g} V s/rad on every joint (not fitted).", "",

@@ -1,7 +1,7 @@
 """Fit the paper plant's friction, dead zone, transmission loss and PD gains to Table 1.
 
-``crs-gym calibrate [--generations G] [--popsize P] [--workers W] [--out-plant JSON]
-[--out-report MD]``: CMA-ES on Table 1's six FF/CT joint errors only
+``crs-gym calibrate [--generations G] [--popsize P] [--workers W] [--kp-max KP]
+[--out-plant JSON] [--out-report MD]``: CMA-ES on Table 1's six FF/CT joint errors only
 (:mod:`agents.experiments.calibrate`), from the ``literature`` preset; writes the fitted plant
 as a preset file with the gains chosen with it (load it with ``gym.make(id, plant=PATH)``; the
 shipped ``paper`` preset, ``crs_gym/data/plants/paper.json``, is such a file) and a report of
@@ -34,7 +34,9 @@ def _handle(args: argparse.Namespace) -> int:
         bar.set_postfix(best_cost=f"{best:.4f}")
 
     try:
-        result = cal.calibrate(args.generations, args.popsize, args.seed, args.workers, progress)
+        result = cal.calibrate(
+            args.generations, args.popsize, args.seed, args.workers, progress, args.kp_max
+        )
     finally:
         bar.close()
     atomic_write_text(plant_path, json.dumps(cal.preset_document(result), indent=2) + "\n")
@@ -43,13 +45,19 @@ def _handle(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``crs-gym calibrate``."""
+def build_parser() -> argparse.ArgumentParser:
+    """The command's arguments (the defaults of :func:`agents.experiments.calibrate.calibrate`)."""
     parser = make_parser("calibrate", __doc__)
     parser.add_argument("--generations", type=int, default=30, help="CMA-ES iterations")
     parser.add_argument("--popsize", type=int, default=10, help="candidates per generation")
     parser.add_argument("--workers", type=int, default=2, help="parallel evaluation processes")
     parser.add_argument("--seed", type=int, default=0, help="CMA-ES seed")
+    parser.add_argument("--kp-max", type=float, default=400.0, help="gains' upper bound (V/rad)")
     parser.add_argument("--out-plant", type=Path, default=Path("results/calibration/plant.json"))
     parser.add_argument("--out-report", type=Path, default=Path("results/calibration/report.md"))
-    return run_command(parser, _handle, argv)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``crs-gym calibrate``."""
+    return run_command(build_parser(), _handle, argv)
