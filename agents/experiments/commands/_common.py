@@ -65,13 +65,14 @@ def add_size_arguments(
 def chosen_size(
     args: argparse.Namespace, quick: Mapping[str, int], full: Mapping[str, int]
 ) -> dict[str, Any]:
-    """The sizes: ``quick`` or ``full``, with each one the command line gives instead."""
+    """The sizes: ``quick`` or ``full``, with each one the command line gives instead, as
+    :class:`agents.experiments.paper.Settings` arguments (``seeds`` 0..N-1)."""
     size = dict(quick if args.quick else full)
     for key in size:
         value = getattr(args, key, None)
         if value is not None:
             size[key] = value
-    return size
+    return {**size, "seeds": tuple(range(size["seeds"]))}
 
 
 def add_backend_arguments(parser: argparse.ArgumentParser) -> None:

@@ -84,10 +84,7 @@ def _handle(args: argparse.Namespace, argv: Sequence[str]) -> int:
     if args.readme is not None:
         check_output_path(args.readme)
     settings = Settings(
-        cycles=size["cycles"],
-        fixed_cycles=size["fixed_cycles"],
-        seeds=tuple(range(size["seeds"])),
-        babble_points=size["babble_points"],
+        **size,
         payload_kg=args.payload_kg,
         env_kwargs={"Tc": args.Tc, "sensor_noise": 1.0},
         plant=args.plant,

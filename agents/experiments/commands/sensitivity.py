@@ -26,11 +26,11 @@ from agents.experiments.commands._common import (
     make_parser,
     run_command,
 )
+from agents.experiments.commands.reproduce import QUICK
 from agents.files import check_output_path
 
-#: Sizes: quick and full (both one seed).
-QUICK = {"cycles": 10, "fixed_cycles": 2, "seeds": 1, "babble_points": 10_000}
-FULL = {"cycles": 50, "fixed_cycles": 2, "seeds": 1, "babble_points": 50_000}
+#: Sizes, both one seed: the reproduction's quick mode, and its full length.
+FULL = {**QUICK, "cycles": 50, "babble_points": 50_000}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -60,14 +60,7 @@ def _handle(args: argparse.Namespace) -> int:
         variants = [v for v in VARIANTS if v.name in args.only]
     default = Path("results/quick/sensitivity" if args.quick else "results/sensitivity")
     out = check_output_path(args.out or default, directory=True)
-    base = Settings(
-        cycles=size["cycles"],
-        fixed_cycles=size["fixed_cycles"],
-        seeds=tuple(range(size["seeds"])),
-        babble_points=size["babble_points"],
-        plant=args.plant,
-        gains=plant_gains(args.plant),
-    )
+    base = Settings(**size, plant=args.plant, gains=plant_gains(args.plant))
     try:
         checked = run_sensitivity(
             base, out, variants, args.workers, args.backend, args.address, args.resume
