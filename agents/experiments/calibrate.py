@@ -8,8 +8,9 @@ preset, the population's runs in parallel processes. Table 2, Figs. 2-3 and the 
 are held out: nothing here reads them. The controllers' nominal model stays as it is.
 
 The other effects of the preset (compliance, LuGre, ripple, delay, amplifier, thermal drift)
-and the velocity gain are not fitted: at Tc = 8 s each moves Table 1's numbers by about 1 % or
-less, so Table 1 cannot identify them; :func:`unfitted_sensitivity` measures this for the report.
+and the velocity gain are not fitted: at Tc = 8 s each moves Table 1's numbers by a few percent
+at most, so Table 1 cannot identify them; :func:`calibrate` measures each :data:`UNFITTED`
+change at the fitted point for the report.
 """
 
 from __future__ import annotations
@@ -52,8 +53,9 @@ class Bound:
     meaning: str
 
 
-#: The upper bound of the fitted gains (V/rad) by default; with the drive's 3.6 N m/V and the
-#: joints' inertias, gains from 25 to 400 V/rad are closed loops of about 1 to 5 Hz.
+#: The upper bound of the fitted gains (V/rad) by default; with the drive's 4 N m/V and the
+#: joints' inertias (rotor included), gains from 25 to 400 V/rad are closed loops of about 1 to
+#: 7 Hz.
 KP_MAX = 400.0
 KP_MIN = 25.0
 
@@ -81,8 +83,8 @@ def parameters(kp_max: float = KP_MAX) -> tuple[Bound, ...]:
 
 #: The default fitted parameters (:func:`parameters` with :data:`KP_MAX`).
 PARAMETERS: tuple[Bound, ...] = parameters()
-#: The effects not fitted, each switched off (or the gain changed) in turn by
-#: :func:`unfitted_sensitivity`: label -> plant override or ``kd`` change.
+#: The effects not fitted, each switched off (or the gain changed) in turn at the fitted point
+#: (:attr:`Calibration.sensitivity`): label -> plant override or ``kd`` change.
 UNFITTED: dict[str, dict[str, Any]] = {
     "rigid joints (stiffness 0)": {"stiffness": 0.0},
     "no compute delay": {"delay_steps": 0.0},

@@ -63,33 +63,25 @@ def _off(name: str, meaning: str, **plant: float) -> Variant:
     return Variant(name, "plant", meaning, plant=plant)
 
 
+def _lwpr(name: str, meaning: str, **params: float) -> Variant:
+    return Variant(name, "learner", meaning, lwpr_ff={"lwpr": params})
+
+
 #: The variants, the defaults first.
 VARIANTS: tuple[Variant, ...] = (
     Variant("default", "baseline", "the defaults"),
-    Variant(
+    _lwpr(
         "prior-weight-5",
-        "learner",
         "a prior RF counts as 5 pseudo-points (default 2 n_in + 1 = 19)",
-        lwpr_ff={"lwpr": {"prior_weight": 5.0}},
+        prior_weight=5.0,
     ),
-    Variant(
+    _lwpr(
         "prior-weight-200",
-        "learner",
         "a prior RF counts as 200 pseudo-points (default 19)",
-        lwpr_ff={"lwpr": {"prior_weight": 200.0}},
+        prior_weight=200.0,
     ),
-    Variant(
-        "init-D-2",
-        "learner",
-        "init_D 2: wider new RFs (default 4)",
-        lwpr_ff={"lwpr": {"init_D": 2.0}},
-    ),
-    Variant(
-        "init-D-8",
-        "learner",
-        "init_D 8: narrower new RFs (default 4)",
-        lwpr_ff={"lwpr": {"init_D": 8.0}},
-    ),
+    _lwpr("init-D-2", "init_D 2: wider new RFs (default 4)", init_D=2.0),
+    _lwpr("init-D-8", "init_D 8: narrower new RFs (default 4)", init_D=8.0),
     Variant(
         "no-lead-in-learning",
         "learner",
