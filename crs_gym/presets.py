@@ -19,6 +19,7 @@ then needs to list only what it changes. The ``gains`` entry is for the experime
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from collections.abc import Mapping
@@ -33,6 +34,8 @@ from crs_gym.drivetrain import PARAMS
 
 #: The shipped presets.
 PRESETS = ("ideal", "literature", "paper")
+#: The env's plant when none is given.
+DEFAULT_PRESET = "paper"
 _NONNEGATIVE = set(PARAMS) - {"ripple_phase", "gain_error"}
 
 
@@ -150,3 +153,19 @@ def _read_preset(name: str, n_joints: int) -> dict[str, NDArray[np.float64]]:
 def is_ideal(values: Mapping[str, NDArray[np.float64]]) -> bool:
     """True when every effect is off, so the plant is :mod:`crs_gym.motor`'s drive alone."""
     return all(not np.any(values[name]) for name in PARAMS if name != "ripple_phase")
+
+
+def plant_digest(spec: str | os.PathLike[str] | Mapping[str, Any], n_joints: int = 3) -> str:
+    """SHA-256 (hex) of a plant's resolved parameters (:func:`load_plant`): every name of
+    :data:`PARAMS` in order, its per-joint values as little-endian float64.
+
+    Two plants with this digest equal simulate alike whatever their names; a preset whose
+    file was edited (re-fitted, say) gets a new one, so a policy trained on the old file can
+    tell (:mod:`agents.residual`).
+    """
+    _, values = load_plant(spec, n_joints)
+    digest = hashlib.sha256()
+    for name in PARAMS:
+        digest.update(name.encode())
+        digest.update(np.ascontiguousarray(values[name], dtype="<f8").tobytes())
+    return digest.hexdigest()

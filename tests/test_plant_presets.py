@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import warnings
 
@@ -11,7 +12,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from crs_gym.drivetrain import PARAMS
-from crs_gym.presets import PRESETS, load_plant, preset_path
+from crs_gym.presets import PRESETS, load_plant, plant_digest, preset_path
 from tests.helpers import FIG8, pd_volts
 from tests.test_env_api import assert_pickled_copy_continues
 
@@ -66,6 +67,26 @@ def test_a_plant_file_with_a_base_and_a_mapping_give_the_same_values(tmp_path) -
         if key != "stiffness":
             np.testing.assert_array_equal(from_file[key], paper[key])
     np.testing.assert_array_equal(from_file["stiffness"], [2e4] * 3)
+
+    digest = plant_digest(path)
+    assert digest == plant_digest({"base": "paper", "stiffness": [2e4] * 3})
+    assert digest != plant_digest("paper")
+
+
+def test_the_plant_digest_tells_parameters_apart_not_names(tmp_path) -> None:
+    """Equal values under another name or form give the same digest; one value moved by one
+    ulp gives another. Independent expectation: SHA-256 over the names and float64 bytes."""
+    copy = tmp_path / "renamed.json"
+    copy.write_text(preset_path("paper").read_text())
+    assert plant_digest(copy) == plant_digest("paper") == plant_digest({"base": "paper"})
+    assert plant_digest("paper") != plant_digest("literature") != plant_digest("ideal")
+    _, values = load_plant("paper")
+    expected = hashlib.sha256()
+    for key in PARAMS:
+        expected.update(key.encode() + values[key].astype("<f8").tobytes())
+    assert plant_digest("paper") == expected.hexdigest()
+    nudged = {"base": "paper", "load_loss": np.nextafter(values["load_loss"], 1.0).tolist()}
+    assert plant_digest(nudged) != plant_digest("paper")
 
 
 def test_the_default_plant_is_the_paper_preset() -> None:

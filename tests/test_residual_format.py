@@ -22,8 +22,12 @@ import pytest
 from safetensors.numpy import save
 
 from agents import ControlSpec, make_agent
+from agents.experiments.runner import policy_conditions
 from agents.residual import DEFAULT_POLICY, PolicyConditionsWarning, load_policy
+from agents.residual.agent import POLICY_DIR
 from agents.residual.policy import ARRAYS_FILE, META_FILE, sha256_hex
+from crs_gym.presets import plant_digest
+from tests.helpers import FIG8
 
 SHIPPED = DEFAULT_POLICY.parent
 SPEC = ControlSpec(dt=1e-3, v_max=np.full(3, 32.0))
@@ -283,3 +287,34 @@ def test_recorded_conditions_give_no_warning_and_others_say_what_differs() -> No
         "trained on: Tc: trained 8.0, now 6.0; path_params: trained None, now {'a': 0.05}; "
         "payload_kg: trained 0.0, now 1.0"
     )
+
+
+@pytest.mark.parametrize("name", ["residual_ff", "residual_pd", "residual_ff_reference"])
+def test_the_shipped_policies_were_trained_on_the_default_plant_as_it_is_now(name: str) -> None:
+    """Each shipped policy's recorded plant digest is the current ``paper`` preset's: a re-fit
+    of the preset without retraining the policies fails here."""
+    recorded = load_policy(POLICY_DIR / name).meta["env"]
+    assert recorded["kwargs"]["plant"] == "paper"
+    assert recorded["plant_sha256"] == plant_digest("paper")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        make_agent("residual", SPEC, path=POLICY_DIR / name, conditions=policy_conditions(FIG8))
+
+
+def test_a_refitted_preset_of_the_same_name_is_reported(tmp_path: Path) -> None:
+    """Same name, other parameters: the digest tells them apart and the policy says so."""
+    refit = tmp_path / "refit"
+    shutil.copytree(DEFAULT_POLICY, refit)
+    meta = json.loads((refit / "train.json").read_text())
+    meta["env"]["plant_sha256"] = plant_digest({"base": "paper", "brush_drop": 0.5})
+    (refit / "train.json").write_text(json.dumps(meta))
+    conditions = policy_conditions(FIG8, {"plant": "paper"})
+    with pytest.warns(PolicyConditionsWarning) as caught:
+        make_agent("residual", SPEC, path=refit, conditions=conditions)
+    (message,) = [str(w.message) for w in caught]
+    assert f"plant_sha256: trained '{meta['env']['plant_sha256']}', now " in message
+    assert "plant:" not in message  # the name is the same
+    del meta["env"]["plant_sha256"]  # a policy of a version that did not record it
+    (refit / "train.json").write_text(json.dumps(meta))
+    with pytest.warns(PolicyConditionsWarning, match=r"plant_sha256: trained '\(not recorded\)'"):
+        make_agent("residual", SPEC, path=refit, conditions=conditions)

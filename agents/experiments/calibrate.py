@@ -54,9 +54,10 @@ class Bound:
 
 
 #: The upper bound of the fitted gains (V/rad) by default; with the drive's 4 N m/V and the
-#: joints' inertias (rotor included), gains from 25 to 400 V/rad are closed loops of about 1 to
-#: 7 Hz.
-KP_MAX = 400.0
+#: joints' inertias (rotor included), gains from 25 to 800 V/rad are closed loops of about 1 to
+#: 10 Hz, below the joints' first compliance mode (tens of Hz). The previous bound, 400 V/rad,
+#: held the shoulder's gain on it with FF's shoulder error 17 % below Table 1's.
+KP_MAX = 800.0
 KP_MIN = 25.0
 
 

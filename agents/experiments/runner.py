@@ -21,6 +21,7 @@ from tqdm.auto import tqdm
 
 import crs_gym  # noqa: F401  (registers the envs)
 from agents.base import Agent, ControlSpec, make_agent
+from crs_gym.presets import DEFAULT_PRESET, plant_digest
 
 DEFAULT_ENV_ID = "crs_gym/A460Figure8-v0"
 _PROGRESS_CHUNK = 500  # steps per progress-bar refresh
@@ -160,6 +161,15 @@ def build_agent(
     :raises ValueError: for an unknown name or option, listing the valid ones.
     """
     return make_agent(name, control_spec(env_id, env_kwargs), **options)
+
+
+def policy_conditions(env_id: str, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The ``conditions`` of a residual policy run on ``env_id(**env_kwargs)``: the kwargs, the
+    env id and the plant's digest (:func:`crs_gym.presets.plant_digest`), so that the policy
+    warns about a plant other than its training one, a re-fitted preset of the same name too."""
+    kwargs = dict(env_kwargs or {})
+    digest = plant_digest(kwargs.get("plant", DEFAULT_PRESET))
+    return {**kwargs, "env_id": env_id, "plant_sha256": digest}
 
 
 def _check_schedule(schedule: dict[int, float] | None, n_cycles: int) -> dict[int, float]:

@@ -57,6 +57,7 @@ from agents.residual.policy import (
     PolicyNetwork,
     save_policy,
 )
+from crs_gym.presets import plant_digest
 
 ALGOS = ("sac", "td3")
 #: The folder of the policies that ship with the package; replacing one needs ``force``.
@@ -236,12 +237,17 @@ def network_from_sb3(model: BaseAlgorithm, normalizer: VecNormalize) -> PolicyNe
 
 
 def env_record(env: gym.Env) -> dict[str, Any]:
-    """The id and every kwarg (given or default) of a registered env, as JSON data."""
+    """The id, every kwarg (given or default) and the plant's digest
+    (:func:`crs_gym.presets.plant_digest`) of a registered env, as JSON data."""
     base = env.unwrapped
     params = inspect.signature(type(base)).parameters.values()
     kwargs = {p.name: p.default for p in params if p.default is not inspect.Parameter.empty}
     kwargs.update(env.spec.kwargs if env.spec is not None else {})
-    record = {"env_id": env.spec.id if env.spec is not None else None, "kwargs": kwargs}
+    record = {
+        "env_id": env.spec.id if env.spec is not None else None,
+        "kwargs": kwargs,
+        "plant_sha256": plant_digest(kwargs["plant"]),
+    }
     return json.loads(json.dumps(record, default=str))
 
 

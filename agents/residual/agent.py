@@ -31,6 +31,10 @@ DEFAULT_POLICY = POLICY_DIR / "residual_ff"
 IGNORED_CONDITIONS = frozenset(
     {"n_cycles", "render_mode", "width", "height", "reward_weights", "max_joint_speed"}
 )
+#: Conditions recorded beside the env kwargs rather than among them: the env id, and the
+#: SHA-256 of the plant's resolved parameters (``crs_gym.presets.plant_digest``), which tells
+#: a re-fitted preset from the one a policy was trained on even when the name is the same.
+RECORD_KEYS = frozenset({"env_id", "plant_sha256"})
 #: Tolerance (rad) of the reference check: the observation is float32.
 PROBE_ATOL = 1e-5
 
@@ -46,7 +50,8 @@ def _differences(recorded: dict[str, Any], conditions: dict[str, Any]) -> list[s
     for key, value in sorted(conditions.items()):
         if key in IGNORED_CONDITIONS:
             continue
-        trained = recorded.get("env_id") if key == "env_id" else kwargs.get(key, "(not recorded)")
+        source = recorded if key in RECORD_KEYS else kwargs
+        trained = source.get(key, "(not recorded)")
         now = json.loads(json.dumps(value, default=str))  # as recorded: tuples as lists
         numbers = all(isinstance(v, int | float) for v in (trained, now))
         same = bool(np.isclose(trained, now)) if numbers else trained == now
@@ -68,9 +73,10 @@ class ResidualAgent(Agent):
     :param path: a policy folder (:mod:`agents.residual.policy`); the shipped residual-over-FF
         policy by default.
     :param conditions: the env the agent will run in: ``gym.make`` kwargs, optionally with
-        ``env_id``. Each that differs from the recorded training env gives a warning; a
-        ``frame_skip`` other than 1 is an error. None: assume the training env (the observed
-        reference is still checked).
+        ``env_id`` and ``plant_sha256`` (the plant's digest, which
+        :func:`agents.experiments.runner.policy_conditions` adds). Each that differs from the
+        recorded training env gives a warning; a ``frame_skip`` other than 1 is an error.
+        None: assume the training env (the observed reference is still checked).
     :raises FileNotFoundError, ValueError: from :func:`agents.residual.policy.load_policy`;
         ValueError for a policy of another control period, feature scaling or size.
     """

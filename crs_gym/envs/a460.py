@@ -22,7 +22,7 @@ from crs_gym.envs import memory as m
 from crs_gym.kinematics import ArmKinematics
 from crs_gym.motor import A460_MOTOR, MotorDrive, MotorParams
 from crs_gym.plant import A460Plant
-from crs_gym.presets import is_ideal, load_plant
+from crs_gym.presets import DEFAULT_PRESET, is_ideal, load_plant
 from crs_gym.sensors import A460_COUNTS_PER_REV, Encoders
 from crs_gym.trajectory import Figure8, VerticalCircle, build_reference
 
@@ -156,7 +156,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         reset_noise_scale: float = 0.0,
         max_joint_speed: float = 2 * np.pi,
         motor: MotorParams | None = None,
-        plant: str | os.PathLike[str] | Mapping[str, Any] = "paper",
+        plant: str | os.PathLike[str] | Mapping[str, Any] = DEFAULT_PRESET,
         normalize_action: bool = False,
         render_mode: str | None = None,
         width: int = 480,

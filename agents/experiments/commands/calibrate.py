@@ -52,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--popsize", type=int, default=10, help="candidates per generation")
     parser.add_argument("--workers", type=int, default=2, help="parallel evaluation processes")
     parser.add_argument("--seed", type=int, default=0, help="CMA-ES seed")
-    parser.add_argument("--kp-max", type=float, default=400.0, help="gains' upper bound (V/rad)")
+    parser.add_argument("--kp-max", type=float, default=800.0, help="gains' upper bound (V/rad)")
     parser.add_argument("--out-plant", type=Path, default=Path("results/calibration/plant.json"))
     parser.add_argument("--out-report", type=Path, default=Path("results/calibration/report.md"))
     return parser

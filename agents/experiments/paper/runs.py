@@ -18,7 +18,7 @@ import numpy as np
 
 from agents.experiments.paper import paper_numbers as paper
 from agents.experiments.paper.claims import INITS
-from agents.experiments.runner import DEFAULT_ENV_ID, build_agent
+from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, policy_conditions
 from agents.experiments.runspec import BabblingSpec, RunSpec
 from agents.residual.agent import POLICY_DIR
 from crs_gym.presets import PRESETS, load_plant, preset_path
@@ -214,7 +214,7 @@ def plan(settings: Settings, residuals: Residuals | None = None) -> list[RunSpec
                     # the run's conditions, so the policy's clock follows this Tc and lead-in
                     {
                         "path": str(path),
-                        "conditions": {**env["env_kwargs"], "env_id": env["env_id"]},
+                        "conditions": policy_conditions(env["env_id"], env["env_kwargs"]),
                     },
                     **env,
                     seed=seed,
