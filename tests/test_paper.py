@@ -22,6 +22,7 @@ from agents.experiments.paper.summary import (
     update_readme,
 )
 from agents.experiments.paper.tables import Table, pm
+from crs_gym.presets import plant_digest
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = Settings(
@@ -50,6 +51,7 @@ def test_plan_covers_the_paper_and_the_payload_run() -> None:
     assert mb is not None and (mb.seed, mb.n_points) == (1, 500)
     conditions = {"Tc": 8.0, "sensor_noise": 1.0, "plant": "paper"}
     conditions["env_id"] = "crs_gym/A460Figure8-v0"
+    conditions["plant_sha256"] = plant_digest("paper")  # the policy checks the plant by content
     assert by_name["residual-ff_seed0"].options == {"path": "x", "conditions": conditions}
     assert [s for s in specs if s.agent == "residual"] == [
         by_name["residual-ff_seed0"],

@@ -18,7 +18,7 @@ from typing import Any
 
 import pytest
 
-from agents.experiments.runner import CycleMetrics, build_agent, run_agent
+from agents.experiments.runner import CycleMetrics, build_agent, policy_conditions, run_agent
 from agents.residual import DEFAULT_POLICY, PolicyConditionsWarning
 from tests.helpers import FIG8
 
@@ -45,7 +45,7 @@ def _run(
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", PolicyConditionsWarning)
         if agent in BASE:
-            conditions = {**env_kwargs, "env_id": env_id} if clock else None
+            conditions = policy_conditions(env_id, env_kwargs) if clock else None
             options = {"path": DEFAULT_POLICY.parent / agent, "conditions": conditions}
             made = build_agent("residual", env_id, env_kwargs, **options)
         else:

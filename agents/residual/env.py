@@ -20,9 +20,11 @@ from numpy.typing import ArrayLike, NDArray
 from agents.base import ControlSpec, Obs, Volts, make_agent, split_obs
 
 #: Scale of the residual (V): the policy's action in [-1, 1] times α is added to the base
-#: voltage. 3 V is what the PD part of FF (Kp = 200 V/rad) puts out for a 0.9 deg error, about
-#: twice FF's largest joint RMS error on the figure-8, so the residual can cancel what FF leaves
-#: while its exploration cannot push the arm far.
+#: voltage. 3 V is what the PD part of FF puts out for an error of 1.2 / 0.4 / 0.9 deg with the
+#: default gains (Kp 147 / 455 / 183 V/rad), the size of FF's joint RMS errors on the figure-8
+#: (1.76 / 0.80 / 1.33 deg on the default plant), so the residual can cancel much of what FF
+#: leaves while its exploration cannot push the arm far. (Chosen with the first version's
+#: 200 V/rad on every joint, where 3 V was 0.9 deg.)
 ALPHA_DEFAULT = 3.0
 #: 1 ms steps per policy action: the policy runs at 100 Hz, twenty times the closed loop's
 #: 4-5 Hz bandwidth, and an 8 s figure-8 cycle is 800 policy steps.
