@@ -5,6 +5,11 @@ of a sweep's time into a fixed and a per-run part."""
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 
@@ -155,3 +160,56 @@ def test_the_executor_records_where_each_task_ran() -> None:
     assert {pid for _, pid, _, _ in executor.spans} == {value[0] for value, _ in out.values()}
     assert all(start <= end for _, _, start, end in executor.spans)
     assert all(gap >= 0 for gap in idle_between_tasks(executor.spans))
+
+
+def _alive(pid: int) -> bool:
+    """The process exists and is not a zombie (exited, not yet reaped)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def _pool_workers(parent: int) -> list[int]:
+    children = Path(f"/proc/{parent}/task/{parent}/children").read_text().split()
+    return [
+        int(pid) for pid in children if b"spawn_main" in Path(f"/proc/{pid}/cmdline").read_bytes()
+    ]
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="reads Linux's /proc")
+def test_local_workers_exit_when_their_parent_is_killed() -> None:
+    """A driver killed with SIGKILL runs no clean-up; its two workers, each in a 60 s task,
+    must still be gone within seconds (without the guard they finish the task and then wait
+    for work forever)."""
+    driver = (
+        "import time\n"
+        "from agents.experiments.backends import Executor\n"
+        "with Executor(time.sleep, 'local', workers=2) as ex:\n"
+        "    ex.submit(0, 60.0)\n"
+        "    ex.submit(1, 60.0)\n"
+        "    time.sleep(120)\n"
+    )
+    repo = Path(__file__).resolve().parent.parent
+    env = {**os.environ, "PYTHONPATH": str(repo)}
+    proc = subprocess.Popen([sys.executable, "-c", driver], env=env)
+    try:
+        deadline = time.monotonic() + 120
+        workers: list[int] = []
+        while len(workers) < 2 and time.monotonic() < deadline:
+            time.sleep(0.2)
+            workers = _pool_workers(proc.pid)
+        assert len(workers) == 2, "the pool's workers did not start"
+        time.sleep(1.0)  # both are inside their tasks by now
+        assert all(_alive(pid) for pid in workers)
+    finally:
+        proc.kill()
+        proc.wait()
+    deadline = time.monotonic() + 10
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    left = [pid for pid in workers if _alive(pid)]
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    assert left == [], f"workers {left} outlived their killed parent"

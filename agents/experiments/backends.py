@@ -16,9 +16,11 @@ import itertools
 import multiprocessing
 import os
 import socket
+import threading
 import time
 from collections.abc import Callable, Hashable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -33,6 +35,8 @@ WORKER_NICENESS = "RAY_worker_niceness"
 Outcome = tuple[Hashable, Any, BaseException | None]
 #: Where and when a task ran: host, process id, start and end (s, wall clock).
 Span = tuple[str, int, float, float]
+#: How often a local worker checks that the process that started it is still there (s).
+ORPHAN_CHECK_S = 0.5
 
 
 def check_backend(backend: str, workers: int, address: str | None) -> None:
@@ -51,6 +55,26 @@ def check_backend(backend: str, workers: int, address: str | None) -> None:
             import ray  # noqa: F401
         except ImportError as err:
             raise ValueError("backend='ray' needs Ray: pip install 'crs-gym[scale]'") from err
+
+
+def exit_with_parent(warm: Callable[[], None] | None = None) -> None:
+    """A local pool worker's initializer: exit when the process that started it is gone, then
+    run ``warm``.
+
+    A pool's parent killed by a signal (SIGTERM, SIGKILL, an out-of-memory kill) runs no
+    clean-up, and its workers would go on with their runs and then wait for work forever; a
+    daemon thread sees the parent change (the worker is re-parented) and ends the worker.
+    """
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(ORPHAN_CHECK_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+    if warm is not None:
+        warm()
 
 
 class Executor:
@@ -98,7 +122,9 @@ class Executor:
         elif self.workers > 1:
             context = multiprocessing.get_context("spawn")
             self._pool = ProcessPoolExecutor(
-                max_workers=self.workers, mp_context=context, initializer=self.warm
+                max_workers=self.workers,
+                mp_context=context,
+                initializer=partial(exit_with_parent, self.warm),
             )
         elif self.warm is not None:
             self.warm()

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from agents import ControlSpec, make_agent
+from agents.experiments.backends import exit_with_parent
 from agents.experiments.runner import run_agent
 from crs_gym.presets import preset_path
 
@@ -207,7 +208,7 @@ def calibrate(
     )
     history: list[float] = []
     best_x, best_f = None, np.inf
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with ProcessPoolExecutor(max_workers=workers, initializer=exit_with_parent) as pool:
         for g in range(generations):
             xs = es.ask()
             fs = list(pool.map(partial(cost, bounds=bounds), xs))
