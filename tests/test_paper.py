@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from agents.experiments.paper import Settings, plan, reproduce
+from agents.experiments.paper.babbling_model import babbling_model_report, report_markdown
 from agents.experiments.paper.runs import POLICY_DIR, Residuals, residual_policies
 from agents.experiments.paper.summary import (
     README_END,
@@ -262,3 +263,25 @@ def test_update_readme_needs_its_markers(tmp_path) -> None:
     ):
         update_readme(readme, "body")
     assert readme.read_text() == "no markers\n"
+
+
+def test_the_babbling_model_report_rebuilds_the_runs_mb_exactly(tiny) -> None:
+    """Rebuilt from its record, MB gives the run's own first and last cycle to the last bit
+    (same options, babbling file, env and seed); with the reset its forgetting factors start
+    at init_lambda (0.999) where babbling had annealed them upward."""
+    out = tiny[0]
+    rows = babbling_model_report(out, workers=1)
+    assert [(r["init"], r["reset_lambda"]) for r in rows] == [
+        ("mb", False), ("mb", True), ("rbd", False)
+    ]  # fmt: skip
+    as_run, reset, rbd = rows
+    recorded = {k: [c["rms_task_mm_avg"] for c in v["run"]["cycles"]]
+                for k, v in _records(out).items()}  # fmt: skip
+    mb = recorded["lwpr-mb_seed0"]
+    assert (as_run["first_mm"], as_run["last_mm"]) == (mb[0], mb[-1])
+    assert rbd["first_mm"] == recorded["lwpr-rbd_seed0"][0]
+    assert reset["lambda_median"] == [0.999] * 3
+    assert all(0.999 < lam < 1.0 for lam in as_run["lambda_median"])
+    assert as_run["after_babbling"]["rfs"] == reset["after_babbling"]["rfs"]
+    text = report_markdown(rows)
+    assert f"{as_run['first_mm']:.2f} / {as_run['last_mm']:.2f}" in text

@@ -5,7 +5,7 @@ plant. Here they run at Tc = 6 s, with a 1 kg payload the nominal model does not
 vertical circle, and on the ``"ideal"`` plant (no drivetrain effects), each against its base
 controller (one cycle, seed 0; encoder noise hardly matters to these controllers, so another
 seed alone would be no test). The assertions are the orderings measured, including those that
-go against the residual: on the ideal plant the policies over FF no longer help. Running
+go against the residual: on the ideal plant the reference-only policy makes FF worse. Running
 under other conditions warns (:class:`PolicyConditionsWarning`).
 """
 
@@ -70,10 +70,10 @@ def _held_out(agent: str, condition: str, clock: bool = True) -> CycleMetrics:
 @pytest.mark.parametrize("condition", ["Tc 6 s", "payload 1 kg", "circle"])
 @pytest.mark.parametrize("policy", ["residual_ff", "residual_pd"])
 def test_full_residual_stays_ahead_of_its_base(policy: str, condition: str) -> None:
-    """Measured (avg joint deg, residual vs base): over FF 0.560 vs 1.325 (Tc 6 s), 0.615 vs
-    1.349 (1 kg), 0.814 vs 1.105 (circle); over PD 0.674 vs 2.491, 0.602 vs 2.314, 0.446 vs
-    1.441. Ahead, by about as much as on the training conditions (0.548 vs 1.315 over FF)
-    except over FF on the circle."""
+    """Measured (avg joint deg, residual vs base): over FF 0.602 vs 1.309 (Tc 6 s), 0.657 vs
+    1.338 (1 kg), 0.921 vs 1.215 (circle); over PD 0.696 vs 2.386, 0.615 vs 2.219, 0.587 vs
+    1.507. Ahead, by about as much as on the training conditions (0.603 vs 1.298 over FF)
+    except over FF on the circle (a quarter of FF's error removed)."""
     residual, base = _held_out(policy, condition), _held_out(BASE[policy], condition)
     assert residual.rms_joint_deg_avg < 0.8 * base.rms_joint_deg_avg
     assert residual.rms_task_mm_avg < 0.8 * base.rms_task_mm_avg
@@ -81,7 +81,7 @@ def test_full_residual_stays_ahead_of_its_base(policy: str, condition: str) -> N
 
 @pytest.mark.parametrize("condition", ["Tc 6 s", "payload 1 kg", "circle"])
 def test_reference_only_residual_beats_ff_on_the_paper_plant(condition: str) -> None:
-    """Measured: 0.661 vs 1.325 deg at Tc 6 s, 0.710 vs 1.349 under 1 kg, 0.985 vs 1.105 deg
+    """Measured: 0.693 vs 1.309 deg at Tc 6 s, 0.734 vs 1.338 under 1 kg, 1.144 vs 1.215 deg
     on the circle: the feedforward correction it learned carries over on the plant it learned
     it on."""
     residual, ff = _held_out("residual_ff_reference", condition), _held_out("ff", condition)
@@ -89,18 +89,20 @@ def test_reference_only_residual_beats_ff_on_the_paper_plant(condition: str) -> 
     assert residual.rms_task_mm_avg < ff.rms_task_mm_avg
 
 
-def test_on_the_ideal_plant_the_policies_over_ff_no_longer_help() -> None:
-    """Against the residual: on the ideal plant FF alone tracks at 0.343 deg / 2.91 mm, the
-    full policy over FF at 0.354 / 3.11 and the reference-only one at 0.561 / 4.72. Both learned
-    corrections for the paper plant's friction and dead zone, which the ideal plant lacks; the
-    policy over PD still beats PD by far (0.258 vs 1.285 deg), since most of what it adds is
-    the gravity compensation PD lacks on either plant."""
+def test_on_the_ideal_plant_the_reference_only_policy_hurts_and_the_full_one_helps() -> None:
+    """Against the residual, in part: on the ideal plant FF alone tracks at 0.314 deg / 2.63 mm
+    and the reference-only policy at 0.517 / 4.41: the feedforward it learned corrects the paper
+    plant's friction and dead zone, which the ideal plant lacks. The full policy over FF, which
+    also sees the tracking error, still helps there (0.268 / 2.31), though by 15 % instead of
+    the 54 % it removes on its own plant; the policy over PD beats PD by far (0.232 vs 1.185
+    deg), since most of what it adds is the gravity compensation PD lacks on either plant."""
     ff = _held_out("ff", "ideal plant")
     reference_only = _held_out("residual_ff_reference", "ideal plant")
     full = _held_out("residual_ff", "ideal plant")
-    assert reference_only.rms_joint_deg_avg > ff.rms_joint_deg_avg
-    assert reference_only.rms_task_mm_avg > ff.rms_task_mm_avg
-    assert full.rms_joint_deg_avg > 0.95 * ff.rms_joint_deg_avg  # no better than FF
+    assert reference_only.rms_joint_deg_avg > 1.3 * ff.rms_joint_deg_avg
+    assert reference_only.rms_task_mm_avg > 1.3 * ff.rms_task_mm_avg
+    assert full.rms_joint_deg_avg < 0.95 * ff.rms_joint_deg_avg
+    assert full.rms_joint_deg_avg > 0.6 * ff.rms_joint_deg_avg  # far from the 0.46 at home
     over_pd, pd = _held_out("residual_pd", "ideal plant"), _held_out("pd", "ideal plant")
     assert over_pd.rms_joint_deg_avg < 0.5 * pd.rms_joint_deg_avg
 
@@ -108,7 +110,7 @@ def test_on_the_ideal_plant_the_policies_over_ff_no_longer_help() -> None:
 def test_at_another_period_the_clock_of_the_conditions_helps() -> None:
     """Without the conditions the policy's phase runs at the trained 8 s cycle: it warns when
     the observed reference departs from the trained one, and tracks worse (measured in cycle 0:
-    0.682 instead of 0.661 deg for the reference-only policy, 0.576 instead of 0.560 over FF;
+    0.721 instead of 0.693 deg for the reference-only policy, 0.606 instead of 0.602 over FF;
     the phase drifts further every cycle)."""
     for policy in ("residual_ff_reference", "residual_ff"):
         own_clock = _held_out(policy, "Tc 6 s", clock=False)
@@ -116,10 +118,10 @@ def test_at_another_period_the_clock_of_the_conditions_helps() -> None:
 
 
 def test_under_its_training_conditions_the_policy_runs_without_warning() -> None:
-    """And it tracks as the README reports (0.548 deg, 3.33 mm over FF's 1.315 deg)."""
+    """And it tracks as the README reports (0.603 deg, 4.03 mm over FF's 1.298 deg)."""
     residual, messages = _run("residual_ff", FIG8, (("Tc", 8.0),), False)
     conditioned, messages_too = _run("residual_ff", FIG8, (("Tc", 8.0), ("payload_kg", 0.0)), True)
     assert messages == messages_too == ()
-    assert residual.rms_joint_deg_avg == pytest.approx(0.548, abs=0.01)
-    assert residual.rms_task_mm_avg == pytest.approx(3.33, abs=0.05)
+    assert residual.rms_joint_deg_avg == pytest.approx(0.603, abs=0.01)
+    assert residual.rms_task_mm_avg == pytest.approx(4.03, abs=0.05)
     assert conditioned == residual

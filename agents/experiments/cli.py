@@ -13,6 +13,7 @@ from collections.abc import Sequence
 COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("evaluate", "run one agent on one env for N cycles, write per-cycle errors"),
     "babble": ("babble", "collect motor-babbling data for lwpr-ff init='mb'"),
+    "babbling-model": ("babbling_model", "what motor babbling leaves in LWPR-FF's model"),
     "benchmark": ("benchmark", "speed of the env, the LWPR library and the agents"),
     "train-residual": ("train_residual", "train a residual RL policy over PD or FF (rl extra)"),
     "lwpr-cross": ("lwpr_cross", "LWPR cross benchmarks (2-D, 20-D, 25-D) against the C library"),
