@@ -31,11 +31,13 @@ from agents.lwpr.rf import (
     PRM_MAX_RFS,
     PRM_META,
     PRM_PRUNE_LARGER,
+    PRM_Q_UPDATE,
     PRM_TAU_LAMBDA,
     PRM_UPDATE_D,
     PRM_W_GEN,
     PRM_W_PRUNE,
     TRUST,
+    UPDATE_CUTOFF,
     WS_DDJ2DMDM,
     WS_DDWDMDM,
     WS_DJ2DM,
@@ -57,7 +59,6 @@ from agents.lwpr.rf import (
     activation,
     check_add_projection,
     init_rf,
-    q_limit,
     update_means,
     update_regression,
 )
@@ -84,7 +85,6 @@ ERR_SHAPE = -3  # an argument's shape does not match the model
 #: state below 1e81 (measured), far from float overflow (~1.8e308), while 1e160 or 1e300
 #: overflow at once.
 INPUT_LIMIT = 1e20
-UPDATE_CUTOFF = 0.001  # an RF is updated only where its weight exceeds this
 
 
 @njit(cache=True, error_model="numpy")
@@ -152,7 +152,7 @@ def _update_output(F, base, stride, nk, off, n, xn, yn, prm, ws, nn, diag, kerne
     tau = prm[PRM_TAU_LAMBDA]
     fin = prm[PRM_FINAL_LAMBDA]
     # lighter RFs are neither updated nor candidates for templates or pruning
-    q_max = q_limit(min(UPDATE_CUTOFF, 0.1 * prm[PRM_W_GEN]))
+    q_max = prm[PRM_Q_UPDATE]
     w_max = 0.0
     w_sec = 0.0
     ind_max = -1

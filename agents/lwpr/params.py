@@ -145,6 +145,9 @@ class LWPRParams:
         v[rf.PRM_MAX_RFS] = -1.0 if self.max_rfs is None else float(self.max_rfs)
         v[rf.PRM_PRUNE_LARGER] = float(self.prune == "larger")
         v[rf.PRM_CUTOFF] = self.cutoff
+        v[rf.PRM_Q_UPDATE] = rf.q_limit(min(rf.UPDATE_CUTOFF, 0.1 * self.w_gen))
+        v[rf.PRM_Q_PREDICT] = rf.q_limit(self.cutoff)
+        v[rf.PRM_Q_GEN] = rf.q_limit(self.w_gen)
         return v
 
     def to_json(self) -> str:

@@ -25,7 +25,8 @@ from agents.lwpr.rf import (
     PRM_CUTOFF,
     PRM_DIAG_ONLY,
     PRM_KERNEL,
-    PRM_W_GEN,
+    PRM_Q_GEN,
+    PRM_Q_PREDICT,
     SSP,
     SSS2,
     SUM_ECV2,
@@ -38,20 +39,20 @@ from agents.lwpr.rf import (
     WS_YTARGET,
     activation,
     project,
-    q_limit,
 )
 from agents.lwpr.state import HDR_N, HDR_NOUT
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _predict_output(F, base, stride, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws, nn):
+def _predict_output(F, base, stride, nk, off, n, xn, limits, diag, kernel, with_conf, ws, nn):
     """Prediction (11) of one output (RF rows ``base + k * stride``) with its confidence
-    (predictive standard deviation)."""
+    (predictive standard deviation); ``limits`` is the pair
+    (``cutoff``, its squared-distance limit) from the parameter vector."""
     xc = ptr_add(ws, WS_XMZ * nn)
     xu = ptr_add(ws, WS_XU * nn)
     s = ptr_add(ws, WS_S * nn)
     dx = ptr_add(ws, WS_YTARGET * nn)
-    q_max = q_limit(cutoff)
+    cutoff, q_max = limits
     sum_w = 0.0
     sum_wy = 0.0
     sum_wyy = 0.0
@@ -93,7 +94,7 @@ def _predict_output(F, base, stride, nk, off, n, xn, cutoff, diag, kernel, with_
 
 
 @njit(cache=True, error_model="numpy")
-def _predict_specialised(F, base, stride, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws, nn):
+def _predict_specialised(F, base, stride, nk, off, n, xn, limits, diag, kernel, with_conf, ws, nn):
     """:func:`_predict_output` with the flags of the Gaussian kernel's four cases as constants:
     the compiler then drops their branches from the per-RF loop, which halves its time."""
     g = KERNEL_GAUSSIAN
@@ -101,13 +102,13 @@ def _predict_specialised(F, base, stride, nk, off, n, xn, cutoff, diag, kernel, 
         if diag:
             if with_conf:
                 return _predict_output(
-                    F, base, stride, nk, off, n, xn, cutoff, True, g, True, ws, nn
+                    F, base, stride, nk, off, n, xn, limits, True, g, True, ws, nn
                 )
-            return _predict_output(F, base, stride, nk, off, n, xn, cutoff, True, g, False, ws, nn)
+            return _predict_output(F, base, stride, nk, off, n, xn, limits, True, g, False, ws, nn)
         if with_conf:
-            return _predict_output(F, base, stride, nk, off, n, xn, cutoff, False, g, True, ws, nn)
-        return _predict_output(F, base, stride, nk, off, n, xn, cutoff, False, g, False, ws, nn)
-    return _predict_output(F, base, stride, nk, off, n, xn, cutoff, diag, kernel, with_conf, ws, nn)
+            return _predict_output(F, base, stride, nk, off, n, xn, limits, False, g, True, ws, nn)
+        return _predict_output(F, base, stride, nk, off, n, xn, limits, False, g, False, ws, nn)
+    return _predict_output(F, base, stride, nk, off, n, xn, limits, diag, kernel, with_conf, ws, nn)
 
 
 @njit(cache=True, error_model="numpy")
@@ -117,13 +118,13 @@ def _predict_row(p, x, with_conf, out):
     _, off, counts, prm, norm_in, norm_out, ws, F, n, n_out, nn, cap, stride = parts(p)
     if not all_finite(x, n):
         return ERR_X
-    cutoff = prm[PRM_CUTOFF]
+    limits = (prm[PRM_CUTOFF], prm[PRM_Q_PREDICT])
     xn = normalised(x, norm_in, ws, nn, n)
     diag = prm[PRM_DIAG_ONLY] != 0.0
     kernel = int(prm[PRM_KERNEL])
     for d in range(n_out):
         y, c = _predict_specialised(
-            F, d * cap * stride, stride, counts[d], off, n, xn, cutoff, diag, kernel,
+            F, d * cap * stride, stride, counts[d], off, n, xn, limits, diag, kernel,
             with_conf, ws, nn,
         )  # fmt: skip
         out[d] = y * norm_out[d]
@@ -175,7 +176,7 @@ def max_weights(S, x_, out_):
     xn = normalised(x, norm_in, ws, nn, n)
     diag = prm[PRM_DIAG_ONLY] != 0.0
     kernel = int(prm[PRM_KERNEL])
-    q_max = q_limit(prm[PRM_W_GEN])  # only compared with w_gen
+    q_max = prm[PRM_Q_GEN]  # only compared with w_gen
     dxs = ptr_add(ws, WS_DX * nn)
     for d in range(n_out):
         wm = 0.0

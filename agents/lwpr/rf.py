@@ -74,7 +74,15 @@ PRM_KERNEL = 12
 PRM_MAX_RFS = 13
 PRM_PRUNE_LARGER = 14
 PRM_CUTOFF = 15
-N_PRM = 16
+# squared distances beyond which an RF's weight is not needed (see q_limit): by an update
+# (below min(UPDATE_CUTOFF, 0.1 w_gen)), a prediction (below cutoff) and the prior's test
+# (below w_gen); computed once with the parameters instead of a logarithm per call
+PRM_Q_UPDATE = 16
+PRM_Q_PREDICT = 17
+PRM_Q_GEN = 18
+N_PRM = 19
+
+UPDATE_CUTOFF = 0.001  # an RF is updated only where its weight exceeds this
 
 KERNEL_GAUSSIAN = 0
 KERNEL_BISQUARE = 1
@@ -137,8 +145,7 @@ def activation(F, r, off, n, xn, diag, kernel, q_max, dxs):
     return u * u, -0.5 * u, 0.125
 
 
-@njit(cache=True, error_model="numpy")
-def q_limit(w_min):
+def q_limit(w_min: float) -> float:
     """Squared distance beyond which the Gaussian weight is below ``w_min`` (with a margin)."""
     return -2.0 * math.log(w_min) + 1e-6
 
