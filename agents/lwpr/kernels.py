@@ -336,6 +336,24 @@ def update(S, x, y, yp_out):
 
 
 @njit(cache=True, error_model="numpy")
+def first_refused(S, A, outputs):
+    """Index of the first row of ``A`` (inputs ``(N, n_in)``, or targets ``(N, n_out)`` if
+    ``outputs``) that :func:`update` refuses (see :data:`INPUT_LIMIT`), ``N`` if none;
+    ``ERR_SHAPE`` if ``A`` does not fit the model."""
+    p = data_ptr(S)
+    _, _, _, _, norm_in, norm_out, _, _, n, n_out, _, _, _ = parts(p)
+    width = n_out if outputs else n
+    norm = norm_out if outputs else norm_in
+    if A.shape[1] != width:
+        return ERR_SHAPE
+    a = data_ptr(A)
+    for t in range(A.shape[0]):
+        if not in_range(ptr_add(a, t * width), norm, width):
+            return t
+    return A.shape[0]
+
+
+@njit(cache=True, error_model="numpy")
 def update_many(S, X, Y, YP, start):
     """:func:`update` of rows ``start, start + 1, ...`` of ``X``, ``Y`` in order, predictions
     into ``YP``. Stops after the first row that leaves an output without a spare RF slot (or

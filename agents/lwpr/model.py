@@ -189,11 +189,9 @@ class LWPR:
         Y = self._matrix(Y, self.n_out, "Y")
         if X.shape[0] != Y.shape[0]:
             raise ValueError(f"X has {X.shape[0]} rows but Y has {Y.shape[0]}")
-        for name, A, norm in (("X", X, self._norm_in), ("Y", Y, self._norm_out)):
-            limit = kernels.INPUT_LIMIT
-            bad = ~np.all((np.abs(A) <= limit) & (np.abs(A / norm) <= limit), axis=1)
-            if bad.any():
-                t = int(np.flatnonzero(bad)[0])
+        for name, A, norm, outs in (("X", X, self._norm_in, False), ("Y", Y, self._norm_out, True)):
+            t = kernels.first_refused(self._S, A, outs)
+            if t < A.shape[0]:
                 self._check_range(A[t], norm, f"{name}[{t}]")
         YP = np.empty((X.shape[0], self.n_out))
         if self._has_prior:
