@@ -46,13 +46,10 @@ from agents.lwpr.rf import (
     WS_ECV,
     WS_PS,
     WS_PSE,
-    WS_S,
     WS_XMZ,
     WS_XN,
     WS_XRES,
     WS_XU,
-    WS_YRES,
-    WS_YTARGET,
     D,
     M,
     W,
@@ -134,6 +131,13 @@ def parts(p):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def initial_metric(ws, nn):
+    """Pointer to the workspace's three rows of the initial metric (after its ``N_WS``
+    scratch rows): D, its factor M and the learning rates of a new RF."""
+    return ptr_add(ws, N_WS * nn)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def normalised(x, norm_in, ws, nn, n):
     """``x / norm_in`` into the workspace row ``WS_XN``; returns its pointer."""
     xn = ptr_add(ws, WS_XN * nn)
@@ -159,10 +163,9 @@ def _update_output(F, base, stride, nk, off, n, xn, yn, prm, ws, nn, diag, kerne
     ind_sec = -1
     yp = 0.0
     sum_w = 0.0
-    xmz, xres, yres, ecv, ytarget, xu, s = (
-        ptr_add(ws, WS_XMZ * nn), ptr_add(ws, WS_XRES * nn), ptr_add(ws, WS_YRES * nn),
-        ptr_add(ws, WS_ECV * nn), ptr_add(ws, WS_YTARGET * nn), ptr_add(ws, WS_XU * nn),
-        ptr_add(ws, WS_S * nn),
+    xmz, xres, ecv, xu = (
+        ptr_add(ws, WS_XMZ * nn), ptr_add(ws, WS_XRES * nn), ptr_add(ws, WS_ECV * nn),
+        ptr_add(ws, WS_XU * nn),
     )  # fmt: skip
     dx = ptr_add(ws, WS_DX * nn)
     scratch = (
@@ -187,9 +190,7 @@ def _update_output(F, base, stride, nk, off, n, xn, yn, prm, ws, nn, diag, kerne
             continue
         F[r + ow] = w
         ymz = update_means(F, r, off, n, xn, yn, w, xmz)
-        yp_k, e_cv, e = update_regression(
-            F, r, off, n, xmz, ymz, w, xres, yres, ecv, ytarget, xu, s
-        )
+        yp_k, e_cv, e = update_regression(F, r, off, n, xmz, ymz, w, xres, ecv, xu)
         if F[r + otrust] != 0.0:
             yp += w * yp_k
             sum_w += w
@@ -255,7 +256,7 @@ def _update_row(p, x, y, yp_out):
     if not in_range(y, norm_out, n_out):
         return ERR_Y
     stats = ptr_add(norm_out, n_out)
-    metric = ptr_add(ws, N_WS * nn)
+    metric = initial_metric(ws, nn)
     # model statistics of the raw inputs
     nd = stats[0]
     inv = 1.0 / (nd + 1.0)

@@ -36,7 +36,6 @@ from agents.lwpr.rf import (
     WS_S,
     WS_XMZ,
     WS_XU,
-    WS_YTARGET,
     activation,
     project,
 )
@@ -51,7 +50,7 @@ def _predict_output(F, base, stride, nk, off, n, xn, limits, diag, kernel, with_
     xc = ptr_add(ws, WS_XMZ * nn)
     xu = ptr_add(ws, WS_XU * nn)
     s = ptr_add(ws, WS_S * nn)
-    dx = ptr_add(ws, WS_YTARGET * nn)
+    dx = ptr_add(ws, WS_DX * nn)
     cutoff, q_max = limits
     sum_w = 0.0
     sum_wy = 0.0
@@ -69,7 +68,7 @@ def _predict_output(F, base, stride, nk, off, n, xn, limits, diag, kernel, with_
             nr -= 1
         for i in range(n):
             xc[i] = xn[i] - F[r + om + i]
-        project(F, r, off, n, nr, xc, xu, s)
+        project(F, r, off, n, nr, xc, xu, 0, s)
         yk = F[r + ob0]
         for i in range(nr):
             yk += s[i] * F[r + ob + i]

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 from numba import njit
 
-from agents.lwpr.kernels import ERR_SHAPE, parts
-from agents.lwpr.ptr import data_ptr, ptr_add
+from agents.lwpr.kernels import ERR_SHAPE, initial_metric, parts
+from agents.lwpr.ptr import data_ptr
 from agents.lwpr.rf import (
     BETA,
     MEAN_X,
     N_DATA,
-    N_WS,
     PRM_DIAG_ONLY,
     SSS2,
     SSX,
@@ -52,7 +51,7 @@ def init_prior_rf(S, d, xn_, beta0, slopes_, weight):
     if not (0 <= d < n_out and n_x == n and n_slopes == n):
         return ERR_SHAPE
     r = (d * cap + counts[d]) * stride
-    init_rf(F, r, off, n, xn, beta0, n, ptr_add(ws, N_WS * nn), nn, prm)
+    init_rf(F, r, off, n, xn, beta0, n, initial_metric(ws, nn), nn, prm)
     diag = prm[PRM_DIAG_ONLY] != 0.0
     for a in range(n):
         sgn = 1.0 if slopes[a] >= 0.0 else -1.0

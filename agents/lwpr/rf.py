@@ -25,6 +25,7 @@ import math
 from numba import njit
 
 from agents.lwpr.layout import FIELD_INDEX, FIELDS
+from agents.lwpr.ptr import ptr_add
 
 # Field slots in the offsets array (compile-time constants for numba).
 C = FIELD_INDEX["c"]
@@ -88,9 +89,9 @@ KERNEL_GAUSSIAN = 0
 KERNEL_BISQUARE = 1
 
 # Rows of the workspace (scratch vectors of length n * n, :mod:`agents.lwpr.state`).
-WS_XN, WS_XMZ, WS_XRES, WS_YRES, WS_ECV, WS_YTARGET, WS_XU = 0, 1, 2, 3, 4, 5, 6
-WS_DWDM, WS_DJ2DM, WS_DDWDMDM, WS_DDJ2DMDM, WS_DX, WS_PS, WS_PSE, WS_S = range(7, 15)
-N_WS = 15
+WS_XN, WS_XMZ, WS_XRES, WS_ECV, WS_XU = 0, 1, 2, 3, 4
+WS_DWDM, WS_DJ2DM, WS_DDWDMDM, WS_DDJ2DMDM, WS_DX, WS_PS, WS_PSE, WS_S = range(5, 13)
+N_WS = 13
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -172,25 +173,35 @@ def update_means(F, r, off, n, xn, yn, w, xmz):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def project(F, r, off, n, nreg, x, xu, s):
-    """PLS projections ``s`` (length ``nreg``) of the centred input ``x``; ``xu`` is scratch."""
-    ou = off[U]
-    op = off[P]
+def project(F, r, off, n, nreg, x, res, step, s):
+    """PLS projections ``s`` (length ``nreg``) of the centred input ``x``; the residual input
+    of projection ``j`` goes to ``res + j * step`` (``step`` 0: one scratch vector).
+
+    A residual and the next projection are computed in one pass over the inputs (each sum
+    in the order of the inputs, as in two passes)."""
+    ou = r + off[U]
+    op = r + off[P]
+    sj = 0.0
     for i in range(n):
-        xu[i] = x[i]
+        v = x[i]
+        res[i] = v
+        sj += F[ou + i] * v
     for j in range(nreg):
-        sj = 0.0
-        for i in range(n):
-            sj += F[r + ou + j * n + i] * xu[i]
         s[j] = sj
-        if j < nreg - 1:
+        if j + 1 < nreg:
+            src = j * step
+            sn = 0.0
             for i in range(n):
-                xu[i] -= F[r + op + j * n + i] * sj
+                v = res[src + i] - F[op + j * n + i] * sj
+                res[src + step + i] = v
+                sn += F[ou + (j + 1) * n + i] * v
+            sj = sn
 
 
 @njit(cache=True, error_model="numpy")
-def update_regression(F, r, off, n, x, y, w, xres, yres, e_cv, ytarget, xu, s):
-    """One incremental PLS step with forgetting on the centred point (``x``, ``y``).
+def update_regression(F, r, off, n, x, y, w, xres, e_cv, xu):
+    """One incremental PLS step with forgetting on the centred point (``x``, ``y``);
+    ``xres`` (``n * n``), ``e_cv`` and ``xu`` (``n``) are scratch.
 
     Returns the RF's prediction after the step (offset included), the leave-one-out error
     of the projections in use and the training error.
@@ -199,60 +210,48 @@ def update_regression(F, r, off, n, x, y, w, xres, yres, e_cv, ytarget, xu, s):
     ou, op, osxy, ossx = off[U], off[P], off[SXY], off[SSX]
     oss2, ossy, obeta, olam = off[SSS2], off[SSY], off[BETA], off[LAMBDA]
     osw, os_, ond, oecv = off[SUM_W], off[S], off[N_DATA], off[SUM_ECV2]
+    s = ptr_add(F, r + os_)  # the RF's projections
 
     # projections of x with the residual inputs of each projection
-    for i in range(n):
-        xres[i] = x[i]
-    for j in range(nreg):
-        sj = 0.0
-        for i in range(n):
-            sj += F[r + ou + j * n + i] * xres[j * n + i]
-        F[r + os_ + j] = sj
-        if j < nreg - 1:
-            for i in range(n):
-                xres[(j + 1) * n + i] = xres[j * n + i] - F[r + op + j * n + i] * sj
-
+    project(F, r, off, n, nreg, x, xres, n, s)
     acc = 0.0
     for j in range(nreg):
-        acc += F[r + obeta + j] * F[r + os_ + j]
-        yres[j] = acc
+        acc += F[r + obeta + j] * s[j]
         F[r + osw + j] = F[r + osw + j] * F[r + olam + j] + w
         e_cv[j] = y - acc
-    ytarget[0] = y
-    for j in range(nreg - 1):
-        ytarget[j + 1] = e_cv[j]
 
     ws2_ss2 = 0.0
     for j in range(nreg):
         lam = F[r + olam + j]
         lam_slow = 0.9 + 0.1 * lam
-        wyt = w * ytarget[j]
-        sj = F[r + os_ + j]
+        yt = y if j == 0 else e_cv[j - 1]  # the target of projection j
+        wyt = w * yt
+        sj = s[j]
         wsj = w * sj
+        rj = j * n
         unorm = 0.0
         for i in range(n):
-            v = F[r + osxy + j * n + i] * lam_slow + wyt * xres[j * n + i]
-            F[r + osxy + j * n + i] = v
+            v = F[r + osxy + rj + i] * lam_slow + wyt * xres[rj + i]
+            F[r + osxy + rj + i] = v
             unorm += v * v
-        if unorm > 1e-24:
+        renorm = unorm > 1e-24
+        if renorm:
             unorm = 1.0 / math.sqrt(unorm)
-            for i in range(n):
-                F[r + ou + j * n + i] = unorm * F[r + osxy + j * n + i]
         ss2 = lam * F[r + oss2 + j] + sj * wsj
         F[r + oss2 + j] = ss2
-        F[r + ossy + j] = lam * F[r + ossy + j] + ytarget[j] * wsj
+        F[r + ossy + j] = lam * F[r + ossy + j] + yt * wsj
         inv = 1.0 / ss2
         F[r + obeta + j] = F[r + ossy + j] * inv
         for i in range(n):
-            v = lam * F[r + ossx + j * n + i] + wsj * xres[j * n + i]
-            F[r + ossx + j * n + i] = v
-            F[r + op + j * n + i] = v * inv
+            if renorm:
+                F[r + ou + rj + i] = unorm * F[r + osxy + rj + i]
+            v = lam * F[r + ossx + rj + i] + wsj * xres[rj + i]
+            F[r + ossx + rj + i] = v
+            F[r + op + rj + i] = v * inv
         ws2_ss2 += wsj * wsj * inv
     F[r + off[SSP]] = F[r + olam + nreg - 1] * F[r + off[SSP]] + ws2_ss2
 
-    project(F, r, off, n, nreg, x, xu, s)
-    for j in range(nreg):
-        F[r + os_ + j] = s[j]
+    project(F, r, off, n, nreg, x, xu, 0, s)
 
     # the last projection is used only once it has seen more than 2 n points
     n_use = nreg if F[r + ond + nreg - 1] > 2.0 * n else nreg - 1
