@@ -61,7 +61,7 @@ def _dist_derivatives(
         # the order of i as for one entry at a time (so the results are the same)
         m = a
         while m < n:
-            m1 = m + 1 if m + 1 < n else m  # an odd last entry is computed twice
+            m1 = m + 1 if m + 1 < n else m  # an odd last entry's sums are taken twice
             rm, rm1 = r + od + m * n, r + od + m1 * n
             sa, sa1, sb, sb1 = 0.0, 0.0, 0.0, 0.0
             for i in range(a, n):
@@ -73,8 +73,9 @@ def _dist_derivatives(
                     sb1 += (2.0 if i == m1 else 1.0) * m_ai * m_ai
             _derivative_entry(F, rm, a * n + m, m, dqa, sa, sb, dx, dwdq, ddwdqdq, meta, pen2,
                               dwdm, dj2dm, ddwdmdm, ddj2dmdm)  # fmt: skip
-            _derivative_entry(F, rm1, a * n + m1, m1, dqa, sa1, sb1, dx, dwdq, ddwdqdq, meta,
-                              pen2, dwdm, dj2dm, ddwdmdm, ddj2dmdm)  # fmt: skip
+            if m1 > m:
+                _derivative_entry(F, rm1, a * n + m1, m1, dqa, sa1, sb1, dx, dwdq, ddwdqdq,
+                                  meta, pen2, dwdm, dj2dm, ddwdmdm, ddj2dmdm)  # fmt: skip
             m += 2
 
 
