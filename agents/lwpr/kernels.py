@@ -22,6 +22,7 @@ from agents.lwpr.rf import (
     KERNEL_GAUSSIAN,
     LAMBDA,
     N_DATA,
+    N_FIELDS,
     N_PRM,
     N_REG,
     N_WS,
@@ -147,9 +148,9 @@ def normalised(x, norm_in, ws, nn, n):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _update_output(F, base, stride, nk, off, n, xn, yn, prm, ws, nn, diag, kernel, upd_d, meta):
-    """Update all RFs of one output (rows ``base + k * stride``); returns (prediction,
-    w_max, ind_max, w_sec, ind_sec).
+def _update_output(F, base, nk, off, n, xn, yn, prm, ws, nn, diag, kernel, upd_d, meta):
+    """Update all RFs of one output (rows ``base + k * stride``, ``stride`` the row length in
+    ``off``); returns (prediction, w_max, ind_max, w_sec, ind_sec).
 
     ``diag``, ``kernel``, ``upd_d`` and ``meta`` are the model's flags, passed as constants by
     :func:`_update_specialised`."""
@@ -174,7 +175,9 @@ def _update_output(F, base, stride, nk, off, n, xn, yn, prm, ws, nn, diag, kerne
     )  # fmt: skip
     ow, otrust, ond, olam, onreg = off[W], off[TRUST], off[N_DATA], off[LAMBDA], off[N_REG]
     for k in range(nk):
-        r = base + k * stride
+        # the row length read again per RF, after the stores to F: the compiler then keeps
+        # no pointer per field of the next row across iterations (spilled registers)
+        r = base + k * off[N_FIELDS]
         w, dwdq, ddwdqdq = activation(F, r, off, n, xn, diag, kernel, q_max, dx)
         if w > w_sec:
             if w > w_max:
@@ -217,7 +220,7 @@ def _trace_d(F, r, off, n, diag):
 
 
 @njit(cache=True, error_model="numpy")
-def _update_specialised(F, base, stride, nk, off, n, xn, yn, prm, ws, nn):
+def _update_specialised(F, base, nk, off, n, xn, yn, prm, ws, nn):
     """:func:`_update_output` with the model's flags as constants for the Gaussian kernel's
     cases, so the compiler drops their branches from the per-RF work (as for prediction)."""
     diag = prm[PRM_DIAG_ONLY] != 0.0
@@ -228,22 +231,12 @@ def _update_specialised(F, base, stride, nk, off, n, xn, yn, prm, ws, nn):
     if kernel == g and upd_d:
         if diag:
             if meta:
-                return _update_output(
-                    F, base, stride, nk, off, n, xn, yn, prm, ws, nn, True, g, True, True
-                )
-            return _update_output(
-                F, base, stride, nk, off, n, xn, yn, prm, ws, nn, True, g, True, False
-            )
+                return _update_output(F, base, nk, off, n, xn, yn, prm, ws, nn, True, g, True, True)
+            return _update_output(F, base, nk, off, n, xn, yn, prm, ws, nn, True, g, True, False)
         if meta:
-            return _update_output(
-                F, base, stride, nk, off, n, xn, yn, prm, ws, nn, False, g, True, True
-            )
-        return _update_output(
-            F, base, stride, nk, off, n, xn, yn, prm, ws, nn, False, g, True, False
-        )
-    return _update_output(
-        F, base, stride, nk, off, n, xn, yn, prm, ws, nn, diag, kernel, upd_d, meta
-    )
+            return _update_output(F, base, nk, off, n, xn, yn, prm, ws, nn, False, g, True, True)
+        return _update_output(F, base, nk, off, n, xn, yn, prm, ws, nn, False, g, True, False)
+    return _update_output(F, base, nk, off, n, xn, yn, prm, ws, nn, diag, kernel, upd_d, meta)
 
 
 @njit(cache=True, error_model="numpy")
@@ -277,7 +270,7 @@ def _update_row(p, x, y, yp_out):
         nk = counts[d]
         base = d * cap * stride
         yp, w_max, ind_max, w_sec, ind_sec = _update_specialised(
-            F, base, stride, nk, off, n, xn, yn, prm, ws, nn
+            F, base, nk, off, n, xn, yn, prm, ws, nn
         )
         yp_out[d] = yp * norm_out[d]
         if w_max <= w_gen:
