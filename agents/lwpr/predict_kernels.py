@@ -21,6 +21,7 @@ from agents.lwpr.rf import (
     KERNEL_GAUSSIAN,
     MEAN_X,
     N_DATA,
+    N_FIELDS,
     N_REG,
     PRM_CUTOFF,
     PRM_DIAG_ONLY,
@@ -43,9 +44,9 @@ from agents.lwpr.state import HDR_N, HDR_NOUT
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _predict_output(F, base, stride, nk, off, n, xn, limits, diag, kernel, with_conf, ws, nn):
-    """Prediction (11) of one output (RF rows ``base + k * stride``) with its confidence
-    (predictive standard deviation); ``limits`` is the pair
+def _predict_output(F, base, nk, off, n, xn, limits, diag, kernel, with_conf, ws, nn):
+    """Prediction (11) of one output (RF rows ``base + k * stride``, ``stride`` the row length
+    in ``off``) with its confidence (predictive standard deviation); ``limits`` is the pair
     (``cutoff``, its squared-distance limit) from the parameter vector."""
     xc = ptr_add(ws, WS_XMZ * nn)
     xu = ptr_add(ws, WS_XU * nn)
@@ -59,7 +60,7 @@ def _predict_output(F, base, stride, nk, off, n, xn, limits, diag, kernel, with_
     otrust, onreg, ond, om = off[TRUST], off[N_REG], off[N_DATA], off[MEAN_X]
     ob0, ob = off[BETA0], off[BETA]
     for k in range(nk):
-        r = base + k * stride
+        r = base + k * off[N_FIELDS]  # read per RF, as in the update's RF loop
         w = activation(F, r, off, n, xn, diag, kernel, q_max, dx)[0]
         if w <= cutoff or F[r + otrust] == 0.0:
             continue
@@ -93,21 +94,19 @@ def _predict_output(F, base, stride, nk, off, n, xn, limits, diag, kernel, with_
 
 
 @njit(cache=True, error_model="numpy")
-def _predict_specialised(F, base, stride, nk, off, n, xn, limits, diag, kernel, with_conf, ws, nn):
+def _predict_specialised(F, base, nk, off, n, xn, limits, diag, kernel, with_conf, ws, nn):
     """:func:`_predict_output` with the flags of the Gaussian kernel's four cases as constants:
     the compiler then drops their branches from the per-RF loop, which halves its time."""
     g = KERNEL_GAUSSIAN
     if kernel == g:
         if diag:
             if with_conf:
-                return _predict_output(
-                    F, base, stride, nk, off, n, xn, limits, True, g, True, ws, nn
-                )
-            return _predict_output(F, base, stride, nk, off, n, xn, limits, True, g, False, ws, nn)
+                return _predict_output(F, base, nk, off, n, xn, limits, True, g, True, ws, nn)
+            return _predict_output(F, base, nk, off, n, xn, limits, True, g, False, ws, nn)
         if with_conf:
-            return _predict_output(F, base, stride, nk, off, n, xn, limits, False, g, True, ws, nn)
-        return _predict_output(F, base, stride, nk, off, n, xn, limits, False, g, False, ws, nn)
-    return _predict_output(F, base, stride, nk, off, n, xn, limits, diag, kernel, with_conf, ws, nn)
+            return _predict_output(F, base, nk, off, n, xn, limits, False, g, True, ws, nn)
+        return _predict_output(F, base, nk, off, n, xn, limits, False, g, False, ws, nn)
+    return _predict_output(F, base, nk, off, n, xn, limits, diag, kernel, with_conf, ws, nn)
 
 
 @njit(cache=True, error_model="numpy")
@@ -123,7 +122,7 @@ def _predict_row(p, x, with_conf, out):
     kernel = int(prm[PRM_KERNEL])
     for d in range(n_out):
         y, c = _predict_specialised(
-            F, d * cap * stride, stride, counts[d], off, n, xn, limits, diag, kernel,
+            F, d * cap * stride, counts[d], off, n, xn, limits, diag, kernel,
             with_conf, ws, nn,
         )  # fmt: skip
         out[d] = y * norm_out[d]
