@@ -22,6 +22,7 @@ from agents.lwpr.rf import (
     KERNEL_GAUSSIAN,
     LAMBDA,
     N_DATA,
+    N_FIELDS,
     N_PRM,
     N_REG,
     N_WS,
@@ -31,11 +32,13 @@ from agents.lwpr.rf import (
     PRM_MAX_RFS,
     PRM_META,
     PRM_PRUNE_LARGER,
+    PRM_Q_UPDATE,
     PRM_TAU_LAMBDA,
     PRM_UPDATE_D,
     PRM_W_GEN,
     PRM_W_PRUNE,
     TRUST,
+    UPDATE_CUTOFF,
     WS_DDJ2DMDM,
     WS_DDWDMDM,
     WS_DJ2DM,
@@ -44,20 +47,16 @@ from agents.lwpr.rf import (
     WS_ECV,
     WS_PS,
     WS_PSE,
-    WS_S,
     WS_XMZ,
     WS_XN,
     WS_XRES,
     WS_XU,
-    WS_YRES,
-    WS_YTARGET,
     D,
     M,
     W,
     activation,
     check_add_projection,
     init_rf,
-    q_limit,
     update_means,
     update_regression,
 )
@@ -84,7 +83,6 @@ ERR_SHAPE = -3  # an argument's shape does not match the model
 #: state below 1e81 (measured), far from float overflow (~1.8e308), while 1e160 or 1e300
 #: overflow at once.
 INPUT_LIMIT = 1e20
-UPDATE_CUTOFF = 0.001  # an RF is updated only where its weight exceeds this
 
 
 @njit(cache=True, error_model="numpy")
@@ -134,6 +132,13 @@ def parts(p):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def initial_metric(ws, nn):
+    """Pointer to the workspace's three rows of the initial metric (after its ``N_WS``
+    scratch rows): D, its factor M and the learning rates of a new RF."""
+    return ptr_add(ws, N_WS * nn)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def normalised(x, norm_in, ws, nn, n):
     """``x / norm_in`` into the workspace row ``WS_XN``; returns its pointer."""
     xn = ptr_add(ws, WS_XN * nn)
@@ -143,26 +148,25 @@ def normalised(x, norm_in, ws, nn, n):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _update_output(F, base, stride, nk, off, n, xn, yn, prm, ws, nn, diag, kernel, upd_d, meta):
-    """Update all RFs of one output (rows ``base + k * stride``); returns (prediction,
-    w_max, ind_max, w_sec, ind_sec).
+def _update_output(F, base, nk, off, n, xn, yn, prm, ws, nn, diag, kernel, upd_d, meta):
+    """Update all RFs of one output (rows ``base + k * stride``, ``stride`` the row length in
+    ``off``); returns (prediction, w_max, ind_max, w_sec, ind_sec).
 
     ``diag``, ``kernel``, ``upd_d`` and ``meta`` are the model's flags, passed as constants by
     :func:`_update_specialised`."""
     tau = prm[PRM_TAU_LAMBDA]
     fin = prm[PRM_FINAL_LAMBDA]
     # lighter RFs are neither updated nor candidates for templates or pruning
-    q_max = q_limit(min(UPDATE_CUTOFF, 0.1 * prm[PRM_W_GEN]))
+    q_max = prm[PRM_Q_UPDATE]
     w_max = 0.0
     w_sec = 0.0
     ind_max = -1
     ind_sec = -1
     yp = 0.0
     sum_w = 0.0
-    xmz, xres, yres, ecv, ytarget, xu, s = (
-        ptr_add(ws, WS_XMZ * nn), ptr_add(ws, WS_XRES * nn), ptr_add(ws, WS_YRES * nn),
-        ptr_add(ws, WS_ECV * nn), ptr_add(ws, WS_YTARGET * nn), ptr_add(ws, WS_XU * nn),
-        ptr_add(ws, WS_S * nn),
+    xmz, xres, ecv, xu = (
+        ptr_add(ws, WS_XMZ * nn), ptr_add(ws, WS_XRES * nn), ptr_add(ws, WS_ECV * nn),
+        ptr_add(ws, WS_XU * nn),
     )  # fmt: skip
     dx = ptr_add(ws, WS_DX * nn)
     scratch = (
@@ -171,7 +175,9 @@ def _update_output(F, base, stride, nk, off, n, xn, yn, prm, ws, nn, diag, kerne
     )  # fmt: skip
     ow, otrust, ond, olam, onreg = off[W], off[TRUST], off[N_DATA], off[LAMBDA], off[N_REG]
     for k in range(nk):
-        r = base + k * stride
+        # the row length read again per RF, after the stores to F: the compiler then keeps
+        # no pointer per field of the next row across iterations (spilled registers)
+        r = base + k * off[N_FIELDS]
         w, dwdq, ddwdqdq = activation(F, r, off, n, xn, diag, kernel, q_max, dx)
         if w > w_sec:
             if w > w_max:
@@ -187,9 +193,7 @@ def _update_output(F, base, stride, nk, off, n, xn, yn, prm, ws, nn, diag, kerne
             continue
         F[r + ow] = w
         ymz = update_means(F, r, off, n, xn, yn, w, xmz)
-        yp_k, e_cv, e = update_regression(
-            F, r, off, n, xmz, ymz, w, xres, yres, ecv, ytarget, xu, s
-        )
+        yp_k, e_cv, e = update_regression(F, r, off, n, xmz, ymz, w, xres, ecv, xu)
         if F[r + otrust] != 0.0:
             yp += w * yp_k
             sum_w += w
@@ -216,7 +220,7 @@ def _trace_d(F, r, off, n, diag):
 
 
 @njit(cache=True, error_model="numpy")
-def _update_specialised(F, base, stride, nk, off, n, xn, yn, prm, ws, nn):
+def _update_specialised(F, base, nk, off, n, xn, yn, prm, ws, nn):
     """:func:`_update_output` with the model's flags as constants for the Gaussian kernel's
     cases, so the compiler drops their branches from the per-RF work (as for prediction)."""
     diag = prm[PRM_DIAG_ONLY] != 0.0
@@ -227,22 +231,12 @@ def _update_specialised(F, base, stride, nk, off, n, xn, yn, prm, ws, nn):
     if kernel == g and upd_d:
         if diag:
             if meta:
-                return _update_output(
-                    F, base, stride, nk, off, n, xn, yn, prm, ws, nn, True, g, True, True
-                )
-            return _update_output(
-                F, base, stride, nk, off, n, xn, yn, prm, ws, nn, True, g, True, False
-            )
+                return _update_output(F, base, nk, off, n, xn, yn, prm, ws, nn, True, g, True, True)
+            return _update_output(F, base, nk, off, n, xn, yn, prm, ws, nn, True, g, True, False)
         if meta:
-            return _update_output(
-                F, base, stride, nk, off, n, xn, yn, prm, ws, nn, False, g, True, True
-            )
-        return _update_output(
-            F, base, stride, nk, off, n, xn, yn, prm, ws, nn, False, g, True, False
-        )
-    return _update_output(
-        F, base, stride, nk, off, n, xn, yn, prm, ws, nn, diag, kernel, upd_d, meta
-    )
+            return _update_output(F, base, nk, off, n, xn, yn, prm, ws, nn, False, g, True, True)
+        return _update_output(F, base, nk, off, n, xn, yn, prm, ws, nn, False, g, True, False)
+    return _update_output(F, base, nk, off, n, xn, yn, prm, ws, nn, diag, kernel, upd_d, meta)
 
 
 @njit(cache=True, error_model="numpy")
@@ -255,7 +249,7 @@ def _update_row(p, x, y, yp_out):
     if not in_range(y, norm_out, n_out):
         return ERR_Y
     stats = ptr_add(norm_out, n_out)
-    metric = ptr_add(ws, N_WS * nn)
+    metric = initial_metric(ws, nn)
     # model statistics of the raw inputs
     nd = stats[0]
     inv = 1.0 / (nd + 1.0)
@@ -276,7 +270,7 @@ def _update_row(p, x, y, yp_out):
         nk = counts[d]
         base = d * cap * stride
         yp, w_max, ind_max, w_sec, ind_sec = _update_specialised(
-            F, base, stride, nk, off, n, xn, yn, prm, ws, nn
+            F, base, nk, off, n, xn, yn, prm, ws, nn
         )
         yp_out[d] = yp * norm_out[d]
         if w_max <= w_gen:
@@ -333,6 +327,24 @@ def update(S, x, y, yp_out):
     if x.shape[0] != h[HDR_N] or y.shape[0] != n_out or yp_out.shape[0] != n_out:
         return ERR_SHAPE
     return _update_row(p, data_ptr(x), data_ptr(y), data_ptr(yp_out))
+
+
+@njit(cache=True, error_model="numpy")
+def first_refused(S, A, outputs):
+    """Index of the first row of ``A`` (inputs ``(N, n_in)``, or targets ``(N, n_out)`` if
+    ``outputs``) that :func:`update` refuses (see :data:`INPUT_LIMIT`), ``N`` if none;
+    ``ERR_SHAPE`` if ``A`` does not fit the model."""
+    p = data_ptr(S)
+    _, _, _, _, norm_in, norm_out, _, _, n, n_out, _, _, _ = parts(p)
+    width = n_out if outputs else n
+    norm = norm_out if outputs else norm_in
+    if A.shape[1] != width:
+        return ERR_SHAPE
+    a = data_ptr(A)
+    for t in range(A.shape[0]):
+        if not in_range(ptr_add(a, t * width), norm, width):
+            return t
+    return A.shape[0]
 
 
 @njit(cache=True, error_model="numpy")
