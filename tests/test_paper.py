@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from agents.babbling import BabblingData
+from agents.experiments.babbling import collect_babbling
 from agents.experiments.paper import Settings, plan, reproduce
 from agents.experiments.paper.babbling_model import babbling_model_report, report_markdown
 from agents.experiments.paper.runs import POLICY_DIR, Residuals, residual_policies
@@ -23,6 +25,7 @@ from agents.experiments.paper.summary import (
     update_readme,
 )
 from agents.experiments.paper.tables import Table, pm
+from agents.experiments.runspec import BabblingSpec, code_version, collect_babbling_file
 from crs_gym.presets import plant_digest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -285,3 +288,22 @@ def test_the_babbling_model_report_rebuilds_the_runs_mb_exactly(tiny) -> None:
     assert as_run["after_babbling"]["rfs"] == reset["after_babbling"]["rfs"]
     text = report_markdown(rows)
     assert f"{as_run['first_mm']:.2f} / {as_run['last_mm']:.2f}" in text
+
+
+def test_babbling_runs_under_the_experiments_own_gains(tmp_path) -> None:
+    """With gains named (the ideal preset's runs), the babbling PD uses them too: the data set
+    equals one collected directly with those gains, and differs from the default gains' one."""
+    gains = {"kp": [200.0] * 3, "kd": [4.0] * 3}
+    settings = Settings(cycles=2, fixed_cycles=1, seeds=(0,), babble_points=200, gains=gains,
+                        env_kwargs={"Tc": 2.0, "sensor_noise": 1.0})  # fmt: skip
+    (mb,) = [s.babbling for s in plan(settings) if s.babbling is not None]
+    assert mb.gains == gains and mb.description()["gains"] == gains
+    path = collect_babbling_file(mb, tmp_path / "b.npz", code_version())
+    own = BabblingData.load(path)
+    env = ("crs_gym/A460Figure8-v0", settings.run_env_kwargs)
+    direct = collect_babbling(*env, n_points=200, seed=0, progress=False, **gains)
+    default = collect_babbling(*env, n_points=200, seed=0, progress=False)
+    np.testing.assert_array_equal(own.Y, direct.Y)
+    assert not np.array_equal(own.Y, default.Y)
+    with pytest.raises(ValueError, match=r"babbling gains \['ki'\] unknown"):
+        BabblingSpec(10, gains={"ki": 1.0})

@@ -29,6 +29,8 @@ from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, run_agent
 FILE_OPTIONS = ("path", "babble_data", "model_path")
 #: The option through which an ``lwpr-ff`` agent with ``init="mb"`` gets its babbling data.
 BABBLING_OPTION = "babble_data"
+#: The PD gain options a babbling data set is collected with (:class:`BabblingSpec`).
+GAIN_NAMES = ("kp", "kd")
 
 
 @dataclass(frozen=True)
@@ -39,12 +41,22 @@ class BabblingSpec:
     :param seed: seeds the babbling motion and the env's encoder noise.
     :param env_id: env whose plant babbles (its reference sets the region).
     :param env_kwargs: that env's ``gym.make`` arguments.
+    :param gains: the babbling PD's gains, ``kp`` and / or ``kd`` (one number or one per
+        joint), the experiment's own so that babbling runs under the controller the runs use;
+        empty: the PD defaults (those chosen with the ``paper`` preset).
+    :raises ValueError: for a gain name other than ``kp`` and ``kd``.
     """
 
     n_points: int
     seed: int = 0
     env_id: str = DEFAULT_ENV_ID
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    gains: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        unknown = sorted(set(self.gains) - set(GAIN_NAMES))
+        if unknown:
+            raise ValueError(f"babbling gains {unknown} unknown: give {list(GAIN_NAMES)}")
 
     def description(self) -> dict[str, Any]:
         """Plain data of every field."""
@@ -53,6 +65,7 @@ class BabblingSpec:
             "seed": self.seed,
             "env_id": self.env_id,
             "env_kwargs": dict(self.env_kwargs),
+            "gains": dict(self.gains),
         }
 
     def key(self) -> str:
@@ -218,7 +231,12 @@ def collect_babbling_file(spec: BabblingSpec, path: str | Path, expect_code: str
     if code_version() != expect_code:
         raise RuntimeError(f"this worker runs code {code_version()}, the driver {expect_code}")
     data = collect_babbling(
-        spec.env_id, dict(spec.env_kwargs), n_points=spec.n_points, seed=spec.seed, progress=False
+        spec.env_id,
+        dict(spec.env_kwargs),
+        n_points=spec.n_points,
+        seed=spec.seed,
+        progress=False,
+        **dict(spec.gains),
     )
     data.save(path)  # atomic: BabblingData.save writes a temporary file and renames it
     return str(path)

@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.experiments.runner import DEFAULT_ENV_ID
-from agents.experiments.runspec import BabblingSpec, RunSpec
+from agents.experiments.runspec import GAIN_NAMES, BabblingSpec, RunSpec
 
 #: The fields of a run and their defaults.
 RUN_FIELDS: dict[str, Any] = {
@@ -143,6 +143,7 @@ def _run_specs(where: str, fields: Mapping[str, Any], suffix: str) -> list[RunSp
     wants_babbling = agent == "lwpr-ff" and options.get("init") == "mb"
     if wants_babbling and babbling is None:
         raise ValueError(f"{where}: init = 'mb' needs field 'babbling' = {{ n_points = N }}")
+    babbling_gains = {k: options[k] for k in GAIN_NAMES if k in options}  # the run's own PD
     label = fields["label"] if fields["label"] is not None else agent
     if not isinstance(label, str) or not label:
         raise ValueError(f"{where}: field 'label'={label!r} must be a non-empty string")
@@ -156,7 +157,9 @@ def _run_specs(where: str, fields: Mapping[str, Any], suffix: str) -> list[RunSp
             seed,
             cycles,
             schedule,
-            BabblingSpec(n_points, seed, env_id, env_kwargs) if wants_babbling else None,
+            BabblingSpec(n_points, seed, env_id, env_kwargs, babbling_gains)
+            if wants_babbling
+            else None,
         )
         for seed in _seeds(where, fields["seeds"])
     ]

@@ -177,7 +177,11 @@ def plan(settings: Settings, residuals: Residuals | None = None) -> list[RunSpec
                 )
             )
         for init in INITS:
-            babbling = BabblingSpec(settings.babble_points, seed, **env) if init == "mb" else None
+            babbling = (
+                BabblingSpec(settings.babble_points, seed, **env, gains=gains)
+                if init == "mb"
+                else None
+            )
             specs.append(
                 RunSpec(
                     f"lwpr-{init}",
