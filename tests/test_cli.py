@@ -13,6 +13,7 @@ import pytest
 
 from agents.babbling import BabblingData
 from agents.experiments import cli
+from agents.experiments.babbling import collect_babbling
 from agents.experiments.commands import babble, evaluate
 
 
@@ -95,6 +96,19 @@ def test_babble_writes_a_data_set_lwpr_ff_can_train_on(tmp_path: Path, capsys) -
     assert np.all(np.abs(data.Y) <= 32.0)
     assert data.digest[:12] in capsys.readouterr().out
     assert sorted(p.name for p in tmp_path.iterdir()) == ["b.npz"]  # no temporary file left
+
+
+def test_babble_collects_under_the_gains_it_is_given(tmp_path: Path) -> None:
+    """``--kp``/``--kd`` reach the babbling PD: the file equals a direct collection with those
+    gains; a gain list of another length is refused before any run."""
+    out = tmp_path / "b.npz"
+    args = ["--points", "100", "--env-opt", "Tc=2.0", "--out", str(out), "--no-progress"]
+    assert babble.main([*args, "--kp", "200", "150", "100", "--kd", "4"]) == 0
+    direct = collect_babbling(env_kwargs={"Tc": 2.0}, n_points=100, seed=0, progress=False,
+                              kp=[200.0, 150.0, 100.0], kd=4.0)  # fmt: skip
+    np.testing.assert_array_equal(BabblingData.load(out).Y, direct.Y)
+    assert babble.main([*args, "--kp", "200", "150"]) == 2
+    assert BabblingData.load(out).Y.tobytes() == direct.Y.tobytes()  # the file is untouched
 
 
 def test_console_script_runs_from_outside_the_checkout(tmp_path: Path) -> None:

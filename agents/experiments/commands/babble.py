@@ -3,6 +3,7 @@
 Example::
 
     crs-gym babble --points 50000 --seed 0 --out babble.npz
+    crs-gym babble --env-opt plant=ideal --kp 200 --kd 4 --out ideal.npz  # another preset's gains
     crs-gym evaluate --agent lwpr-ff --init mb --agent-opt babble_data=babble.npz --out mb.json
 """
 
@@ -24,6 +25,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--points", type=int, default=50_000, help="points to collect (paper: 50,000)")
     p.add_argument("--seed", type=int, default=0, help="seed of the motion and the encoder noise")
+    p.add_argument("--kp", type=float, nargs="+", default=None, metavar="KP",
+                   help="babbling PD's position gain (V/rad), one or one per joint "
+                   "(default: the PD defaults, chosen with the paper preset)")  # fmt: skip
+    p.add_argument("--kd", type=float, nargs="+", default=None, metavar="KD",
+                   help="babbling PD's velocity gain (V s/rad), one or one per joint")
     p.add_argument("--out", type=Path, required=True, help=".npz file to write")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
@@ -31,12 +37,17 @@ def _parser() -> argparse.ArgumentParser:
 
 def _babble(args: argparse.Namespace) -> int:
     check_output_path(args.out)
+    gains = {name: value for name, value in (("kp", args.kp), ("kd", args.kd)) if value}
+    for name, value in gains.items():
+        if len(value) not in (1, 3):
+            raise ValueError(f"--{name} {value}: give one gain or one per joint (3)")
     data = collect_babbling(
         args.env,
         parse_options(args.env_opt),
         n_points=args.points,
         seed=args.seed,
         progress=not args.no_progress,
+        **{name: value if len(value) > 1 else value[0] for name, value in gains.items()},
     )
     data.save(args.out)
     print(f"wrote {len(data):,} points to {args.out} (sha256 {data.digest[:12]})")
