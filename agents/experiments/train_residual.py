@@ -57,7 +57,7 @@ from agents.residual.policy import (
     PolicyNetwork,
     save_policy,
 )
-from crs_gym.presets import plant_digest
+from crs_gym.presets import DEFAULT_PRESET, plant_digest
 
 ALGOS = ("sac", "td3")
 #: The folder of the policies that ship with the package; replacing one needs ``force``.
@@ -124,7 +124,7 @@ class TrainConfig:
     Tc: float = 8.0
     n_cycles: int = 1
     sensor_noise: float = 1.0
-    plant: str = "paper"
+    plant: str = DEFAULT_PRESET
     learning_starts: int = 1000
     learning_rate: float = 3e-4
     batch_size: int = 256

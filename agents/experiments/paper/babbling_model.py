@@ -108,14 +108,15 @@ def recorded_runs(out: Path) -> list[RecordedRun]:
         if match is None:
             continue
         try:
-            description = json.loads(path.read_text())["description"]
+            record = json.loads(path.read_text())
+            description = record["description"]
             options = dict(description["options"])
             env_id, env_kwargs = description["env_id"], dict(description["env_kwargs"])
             cycles = int(description["cycles"])
         except (KeyError, TypeError, ValueError) as err:
             raise ValueError(f"{str(path)!r} is not a run record: {err!r}") from err
         if match.group(1) == "mb":  # the file the run trained on, in this folder
-            recorded = str(json.loads(path.read_text())["options"].get("babble_data", ""))
+            recorded = str(record.get("options", {}).get("babble_data", ""))
             named = out / "babbling" / Path(recorded).name
             if not named.is_file():
                 raise FileNotFoundError(f"{str(path)!r} trained on babbling data {recorded!r}, "

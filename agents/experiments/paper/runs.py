@@ -21,7 +21,7 @@ from agents.experiments.paper.claims import INITS
 from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, policy_conditions
 from agents.experiments.runspec import BabblingSpec, RunSpec
 from agents.residual.agent import POLICY_DIR
-from crs_gym.presets import PRESETS, load_plant, preset_path
+from crs_gym.presets import DEFAULT_PRESET, PRESETS, load_plant, preset_path
 
 
 @dataclass(frozen=True)
@@ -56,7 +56,7 @@ class Settings:
     env_kwargs: dict[str, Any] = field(
         default_factory=lambda: {"Tc": paper.TC_S, "sensor_noise": 1.0}
     )
-    plant: str | dict[str, Any] = "paper"
+    plant: str | dict[str, Any] = DEFAULT_PRESET
     gains: dict[str, Any] | None = None
     lwpr_ff: dict[str, Any] = field(default_factory=dict)
 
