@@ -334,17 +334,18 @@ def first_refused(S, A, outputs):
     """Index of the first row of ``A`` (inputs ``(N, n_in)``, or targets ``(N, n_out)`` if
     ``outputs``) that :func:`update` refuses (see :data:`INPUT_LIMIT`), ``N`` if none;
     ``ERR_SHAPE`` if ``A`` does not fit the model."""
-    p = data_ptr(S)
+    # pointers and shapes first: the arrays are then dead before any branch, so numba keeps
+    # no reference on them
+    p, a, rows, cols = data_ptr(S), data_ptr(A), A.shape[0], A.shape[1]
     _, _, _, _, norm_in, norm_out, _, _, n, n_out, _, _, _ = parts(p)
     width = n_out if outputs else n
     norm = norm_out if outputs else norm_in
-    if A.shape[1] != width:
+    if cols != width:
         return ERR_SHAPE
-    a = data_ptr(A)
-    for t in range(A.shape[0]):
+    for t in range(rows):
         if not in_range(ptr_add(a, t * width), norm, width):
             return t
-    return A.shape[0]
+    return rows
 
 
 @njit(cache=True, error_model="numpy")

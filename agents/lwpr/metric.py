@@ -63,20 +63,37 @@ def _dist_derivatives(
         while m < n:
             m1 = m + 1 if m + 1 < n else m  # an odd last entry's sums are taken twice
             rm, rm1 = r + od + m * n, r + od + m1 * n
-            sa, sa1, sb, sb1 = 0.0, 0.0, 0.0, 0.0
-            for i in range(a, n):
-                m_ai = F[ra + i]
-                sa += F[rm + i] * m_ai  # D[i, m] (D is symmetric)
-                sa1 += F[rm1 + i] * m_ai
-                if meta:
-                    sb += (2.0 if i == m else 1.0) * m_ai * m_ai
-                    sb1 += (2.0 if i == m1 else 1.0) * m_ai * m_ai
+            # i < m, i = m, i = m1, i > m1: the square of M[a, m] counts twice in the sum of
+            # entry m, that of M[a, m1] in the sum of entry m1
+            s = _pair_sums(F, ra, rm, rm1, a, m, (0.0, 0.0, 0.0, 0.0), 1.0, 1.0, meta)
+            s = _pair_sums(F, ra, rm, rm1, m, m + 1, s, 2.0, 2.0 if m1 == m else 1.0, meta)
+            if m1 > m:
+                s = _pair_sums(F, ra, rm, rm1, m1, m1 + 1, s, 1.0, 2.0, meta)
+            sa, sa1, sb, sb1 = _pair_sums(F, ra, rm, rm1, m1 + 1, n, s, 1.0, 1.0, meta)
             _derivative_entry(F, rm, a * n + m, m, dqa, sa, sb, dx, dwdq, ddwdqdq, meta, pen2,
                               dwdm, dj2dm, ddwdmdm, ddj2dmdm)  # fmt: skip
             if m1 > m:
                 _derivative_entry(F, rm1, a * n + m1, m1, dqa, sa1, sb1, dx, dwdq, ddwdqdq,
                                   meta, pen2, dwdm, dj2dm, ddwdmdm, ddj2dmdm)  # fmt: skip
             m += 2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _pair_sums(F, ra, rm, rm1, lo, hi, sums, c, c1, meta):
+    """``sums`` (four running sums of the entries (a, m) and (a, m1) of the derivatives) with
+    the inputs ``lo <= i < hi`` added in the order of i: ``D[i, m] M[a, i]`` and
+    ``D[i, m1] M[a, i]`` (``rm``, ``rm1``: rows m, m1 of D, as D is symmetric; ``ra``: row a
+    of M) and, with ``meta``, ``c M[a, i]^2`` and ``c1 M[a, i]^2`` (factors of 1 or 2 that
+    are the same over the range, so the loop has no branch)."""
+    sa, sa1, sb, sb1 = sums
+    for i in range(lo, hi):
+        m_ai = F[ra + i]
+        sa += F[rm + i] * m_ai
+        sa1 += F[rm1 + i] * m_ai
+        if meta:
+            sb += c * m_ai * m_ai
+            sb1 += c1 * m_ai * m_ai
+    return sa, sa1, sb, sb1
 
 
 @njit(cache=True, error_model="numpy", inline="always")

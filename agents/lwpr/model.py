@@ -13,7 +13,7 @@ from typing import Any, Literal, overload
 
 import numpy as np
 
-from agents.lwpr import io, kernels, layout, prior_kernel, state
+from agents.lwpr import entry, io, kernels, layout, prior_kernel, state
 from agents.lwpr import predict_kernels as pk
 from agents.lwpr.params import LWPRParams, metric_arrays, norm_vector
 from agents.lwpr.prior import PriorFn, PriorJacobianFn, linearise
@@ -105,7 +105,7 @@ class LWPR:
         # the one buffer the kernels take (layout in agents.lwpr.state), with named views
         self._S = state.new_state(self.n_in, self.n_out, off, _INITIAL_CAPACITY, reals, metric)
         self._bind_views()
-        pk.strict_entry_points()
+        entry.compile_entry_points()
 
     # ------------------------------------------------------------------ properties
     @property
@@ -259,9 +259,7 @@ class LWPR:
     ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
         """:meth:`predict` of every row of ``X`` ``(N, n_in)``; returns ``(N, n_out)`` arrays.
         With a prior and ``create``, rows are processed in order, as single queries."""
-        X = np.ascontiguousarray(X, dtype=np.float64)
-        if X.ndim != 2 or X.shape[1] != self.n_in:
-            raise ValueError(f"X has shape {X.shape}, expected (N, {self.n_in})")
+        X = self._matrix(X, self.n_in, "X")
         if not np.all(np.isfinite(X)):
             raise ValueError("X has a non-finite entry")
         out = np.empty((X.shape[0], 2, self.n_out))
@@ -366,7 +364,11 @@ class LWPR:
 
     @staticmethod
     def _matrix(v: Any, width: int, name: str) -> np.ndarray:
+        """``v`` as a writeable C-contiguous float64 matrix of ``width`` columns (the type the
+        compiled kernels take; ``ValueError`` naming it if its shape is wrong)."""
         a = np.ascontiguousarray(v, dtype=np.float64)
+        if not a.flags.writeable:
+            a = a.copy()
         if a.ndim != 2 or a.shape[1] != width:
             raise ValueError(f"{name} has shape {a.shape}, expected (N, {width})")
         return a

@@ -10,10 +10,9 @@ from __future__ import annotations
 
 import math
 
-from numba import njit, types
+from numba import njit
 
 from agents.lwpr.kernels import ERR_SHAPE, ERR_X, all_finite, normalised, parts
-from agents.lwpr.kernels import update as update_kernel
 from agents.lwpr.ptr import as_int64, data_ptr, ptr_add
 from agents.lwpr.rf import (
     BETA,
@@ -183,21 +182,3 @@ def max_weights(S, x_, out_):
             wm = max(wm, activation(F, r, off, n, xn, diag, kernel, q_max, dxs)[0])
         out[d] = wm
     return 0
-
-
-_VEC = types.float64[::1]
-_STRICT: list[bool] = []
-
-
-def strict_entry_points() -> None:
-    """Compile (or load) the per-call kernels :func:`agents.lwpr.kernels.update` and
-    :func:`predict` for float64 C-contiguous vectors only, and let numba compile nothing else
-    for them: other arguments then raise ``TypeError`` at dispatch, which
-    :class:`agents.lwpr.LWPR` answers by converting them, instead of each new argument type
-    costing a compilation. Done once per process."""
-    if not _STRICT:
-        update_kernel.compile((_VEC, _VEC, _VEC, _VEC))
-        update_kernel.disable_compile()
-        predict.compile((_VEC, _VEC, types.float64[:, ::1]))
-        predict.disable_compile()
-        _STRICT.append(True)

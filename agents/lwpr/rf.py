@@ -95,6 +95,27 @@ N_WS = 13
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _rows_times_dx(F, r0, n, oc, xn, dxs, first, four):
+    """Four (``four``) or two rows of ``D dx`` starting at row ``r0`` of D (independent sums,
+    each in the order of j); if ``first``, ``dx = xn - c`` (c at ``oc``) is computed into
+    ``dxs`` on the way."""
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    a3 = 0.0
+    for j in range(n):
+        if first:
+            dxs[j] = xn[j] - F[oc + j]
+        dj = dxs[j]
+        a0 += F[r0 + j] * dj
+        a1 += F[r0 + n + j] * dj
+        if four:
+            a2 += F[r0 + 2 * n + j] * dj
+            a3 += F[r0 + 3 * n + j] * dj
+    return a0, a1, a2, a3
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def activation(F, r, off, n, xn, diag, kernel, q_max, dxs):
     """Kernel weight (10) ``w`` of ``xn`` and ``dw/dq``, ``d2w/dq2`` in ``q = dx' D dx``.
 
@@ -103,38 +124,35 @@ def activation(F, r, off, n, xn, diag, kernel, q_max, dxs):
     ``dx = xn - c``, computed once per RF (the metric step reuses it)."""
     oc = r + off[C]
     od = r + off[D]
-    for j in range(n):
-        dxs[j] = xn[j] - F[oc + j]
     q = 0.0
     if diag:
         for i in range(n):
-            q += dxs[i] * dxs[i] * F[od + i]
+            d = xn[i] - F[oc + i]
+            dxs[i] = d
+            q += d * d * F[od + i]
     else:
-        # rows of D four at a time: independent sums, each in the order of j (as one at a time)
+        # rows of D four, two or one at a time: independent sums, each in the order of j (as
+        # one row at a time); the first pass over the inputs also computes dx
         i = 0
         while i + 4 <= n:
-            a0 = 0.0
-            a1 = 0.0
-            a2 = 0.0
-            a3 = 0.0
-            r0 = od + i * n
-            for j in range(n):
-                dj = dxs[j]
-                a0 += F[r0 + j] * dj
-                a1 += F[r0 + n + j] * dj
-                a2 += F[r0 + 2 * n + j] * dj
-                a3 += F[r0 + 3 * n + j] * dj
+            a0, a1, a2, a3 = _rows_times_dx(F, od + i * n, n, oc, xn, dxs, i == 0, True)
             q += dxs[i] * a0
             q += dxs[i + 1] * a1
             q += dxs[i + 2] * a2
             q += dxs[i + 3] * a3
             i += 4
-        while i < n:
+        if i + 2 <= n:
+            a0, a1, _, _ = _rows_times_dx(F, od + i * n, n, oc, xn, dxs, i == 0, False)
+            q += dxs[i] * a0
+            q += dxs[i + 1] * a1
+            i += 2
+        if i < n:
             acc = 0.0
             for j in range(n):
+                if i == 0:
+                    dxs[j] = xn[j] - F[oc + j]
                 acc += F[od + i * n + j] * dxs[j]
             q += dxs[i] * acc
-            i += 1
     if q > q_max:
         return 0.0, 0.0, 0.0
     if kernel == KERNEL_GAUSSIAN:

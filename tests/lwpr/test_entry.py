@@ -1,9 +1,10 @@
-"""The per-call entry points: one compiled signature, every other argument type converted.
+"""The entry points: one compiled signature each, every other argument type converted.
 
 :meth:`LWPR.update` and :meth:`LWPR.predict` hand their arguments straight to a kernel that
 numba may compile for float64 C-contiguous vectors only; anything else is refused at dispatch
 and converted. These tests feed other types and layouts and compare with a twin model that
-gets float64 vectors.
+gets float64 vectors, and check that no entry point of :mod:`agents.lwpr.entry` is compiled
+for anything but its one signature, whatever the model is given.
 """
 
 from __future__ import annotations
@@ -13,8 +14,8 @@ import re
 import numpy as np
 import pytest
 
-from agents.lwpr import LWPR, kernels
-from agents.lwpr import predict_kernels as pk
+from agents.lwpr import LWPR
+from agents.lwpr.entry import ENTRY_POINTS
 
 
 def _as(kind: str, v: np.ndarray):
@@ -55,12 +56,23 @@ def test_other_argument_types_learn_as_float64(kind: str) -> None:
 
 
 def test_numba_compiles_one_signature_per_entry_point() -> None:
+    """Vectors and matrices of every kind, with and without a prior (which calls the
+    prior's kernels): each entry point keeps the one signature it was compiled for."""
     m = LWPR(2, 1)
-    for v in ([0.1, 0.2], np.zeros(2, dtype=np.float32), np.zeros(2, dtype=np.int32)):
-        m.update(v, [0.0])
-        m.predict(v)
-    assert len(kernels.update.signatures) == 1
-    assert len(pk.predict.signatures) == 1
+    with_prior = LWPR(2, 1, prior=lambda x: np.array([x.sum()]))
+    for kind in KINDS:
+        v = _as(kind, np.array([0.25, -0.5]))
+        for model in (m, with_prior):
+            model.update(v, [0.0])
+            model.predict(v, return_conf=True)
+        X = np.array(_as(kind, np.linspace(-1.0, 1.0, 6))).reshape(3, 2)
+        if kind == "read-only":
+            X.flags.writeable = False
+        m.update_many(X, np.zeros((3, 1)))
+        m.predict_many(X, return_conf=True)
+    assert with_prior.num_rfs[0] >= 1
+    for dispatcher, signature in ENTRY_POINTS:
+        assert dispatcher.signatures == [signature], dispatcher.__name__
 
 
 @pytest.mark.parametrize(

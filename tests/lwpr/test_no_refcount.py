@@ -1,35 +1,43 @@
-"""The compiled update and prediction kernels make no reference-counting calls.
+"""The compiled update and prediction kernels make no reference-counting calls and have no
+vectorised loops.
 
 Numba reference-counts every array view (``F[d]``, a slice, a row of a 2-D array) with a call
 of ``NRT_incref``; the kernels index raw pointers instead (:mod:`agents.lwpr.ptr`). Each entry
-point is compiled afresh here (the cached copies keep no LLVM text) for the signatures the
-model calls it with, and its optimised LLVM module, which holds every function it calls, is
-searched for ``NRT_incref``. The detector is shown to work on functions that make views,
-directly and in a callee.
+point is compiled afresh here (the cached copies keep no LLVM text) for the signature the
+model calls it with (:data:`agents.lwpr.entry.ENTRY_POINTS`), as
+:func:`agents.lwpr.entry.compile_entry_points` compiles it (without the loop vectoriser), and
+its optimised LLVM module, which holds every function it calls, is searched for
+``NRT_incref`` and for the loop vectoriser's ``vector.body`` blocks. Both detectors are shown
+to work: on functions that make views, directly and in a callee, and on a loop that LLVM
+vectorises when it may.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
-import numpy as np
 import pytest
-from numba import njit, types
+from numba import njit
 
-from agents.lwpr import kernels, prior_kernel
-from agents.lwpr import predict_kernels as pk
+from agents.lwpr import entry
+from agents.lwpr.entry import ENTRY_POINTS, MAT, VEC
 
-VEC = types.float64[::1]
-MAT = types.float64[:, ::1]
-CUBE = types.float64[:, :, ::1]
+
+def optimised_llvm(dispatcher: Callable, signature: tuple, scalar: bool = True) -> str:
+    """The optimised LLVM module of a fresh compilation of ``dispatcher``'s Python function
+    for ``signature``, without the loop vectoriser if ``scalar`` (as the model's kernels)."""
+    fresh = njit(cache=False, error_model="numpy")(dispatcher.py_func)  # type: ignore[attr-defined]
+    if scalar:
+        with entry.scalar_loops():
+            fresh.compile(signature)
+    else:
+        fresh.compile(signature)
+    return fresh.inspect_llvm(signature)
 
 
 def refcount_calls(dispatcher: Callable, signature: tuple) -> int:
-    """Number of ``NRT_incref`` mentions in the optimised LLVM module of a fresh compilation
-    of ``dispatcher``'s Python function for ``signature``."""
-    fresh = njit(cache=False, error_model="numpy")(dispatcher.py_func)  # type: ignore[attr-defined]
-    fresh.compile(signature)
-    return fresh.inspect_llvm(signature).count("NRT_incref")
+    """Number of ``NRT_incref`` mentions in :func:`optimised_llvm`."""
+    return optimised_llvm(dispatcher, signature).count("NRT_incref")
 
 
 @njit(cache=False)
@@ -67,36 +75,25 @@ def test_the_detector_finds_views(fn: Callable) -> None:
     assert refcount_calls(fn, (MAT,)) > 0
 
 
+def _scales(a, b, out):
+    for i in range(a.shape[0]):
+        out[i] = 2.0 * a[i] + b[i]
+
+
+_scales.py_func = _scales  # type: ignore[attr-defined]
+
+
+def test_the_vector_loop_detector_finds_a_vectorised_loop() -> None:
+    """An element-wise loop is vectorised by default and not inside ``scalar_loops``."""
+    sig = (VEC, VEC, VEC)
+    assert "vector.body" in optimised_llvm(_scales, sig, scalar=False)
+    assert "vector.body" not in optimised_llvm(_scales, sig)
+
+
 @pytest.mark.parametrize(
-    ("name", "dispatcher", "signature"),
-    [
-        ("update", kernels.update, (VEC, VEC, VEC, VEC)),
-        ("update_many", kernels.update_many, (VEC, MAT, MAT, MAT, types.int64)),
-        ("predict", pk.predict, (VEC, VEC, MAT)),
-        ("predict_many", pk.predict_many, (VEC, MAT, types.boolean, CUBE)),
-        ("max_weights", pk.max_weights, (VEC, VEC, VEC)),
-        (
-            "init_prior_rf",
-            prior_kernel.init_prior_rf,
-            (VEC, types.int64, VEC, types.float64, VEC, types.float64),
-        ),
-    ],
+    ("dispatcher", "signature"), ENTRY_POINTS, ids=[d.__name__ for d, _ in ENTRY_POINTS]
 )
-def test_kernels_make_no_reference_counting_calls(name: str, dispatcher, signature) -> None:
-    assert refcount_calls(dispatcher, signature) == 0, name
-
-
-def test_the_model_calls_the_kernels_with_these_signatures() -> None:
-    """The signatures above are those the model's calls compile (so the test checks the code
-    that runs)."""
-    from agents.lwpr import LWPR
-
-    m = LWPR(2, 1)
-    m.update(np.zeros(2), np.zeros(1))
-    m.update_many(np.zeros((3, 2)), np.zeros((3, 1)))
-    m.predict(np.zeros(2))
-    m.predict_many(np.zeros((3, 2)))
-    assert kernels.update.signatures == [(VEC, VEC, VEC, VEC)]
-    assert (VEC, MAT, MAT, MAT, types.int64) in kernels.update_many.signatures
-    assert pk.predict.signatures == [(VEC, VEC, MAT)]
-    assert (VEC, MAT, types.boolean, CUBE) in pk.predict_many.signatures
+def test_kernels_make_no_refcount_calls_and_have_no_vector_loops(dispatcher, signature) -> None:
+    llvm = optimised_llvm(dispatcher, signature)
+    assert llvm.count("NRT_incref") == 0
+    assert "vector.body" not in llvm

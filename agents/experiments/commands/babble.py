@@ -28,8 +28,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--kp", type=float, nargs="+", default=None, metavar="KP",
                    help="babbling PD's position gain (V/rad), one or one per joint "
                    "(default: the PD defaults, chosen with the paper preset)")  # fmt: skip
-    p.add_argument("--kd", type=float, nargs="+", default=None, metavar="KD",
-                   help="babbling PD's velocity gain (V s/rad), one or one per joint")
+    p.add_argument(
+        "--kd",
+        type=float,
+        nargs="+",
+        default=None,
+        metavar="KD",
+        help="babbling PD's velocity gain (V s/rad), one or one per joint",
+    )
     p.add_argument("--out", type=Path, required=True, help=".npz file to write")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
