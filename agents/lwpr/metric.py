@@ -78,7 +78,7 @@ def _dist_derivatives(
             m += 2
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _pair_sums(F, ra, rm, rm1, lo, hi, sums, c, c1, meta):
     """``sums`` (four running sums of the entries (a, m) and (a, m1) of the derivatives) with
     the inputs ``lo <= i < hi`` added in the order of i: ``D[i, m] M[a, i]`` and
