@@ -51,7 +51,7 @@ ENTRY_POINTS: tuple[tuple[Any, tuple[Any, ...]], ...] = (
     (prior_kernel.init_prior_rf, (VEC, types.int64, VEC, types.float64, VEC, types.float64)),
 )
 
-_LOCK = threading.Lock()
+_LOCK = threading.RLock()  # re-entrant: a model made inside scalar_loops() compiles too
 _DONE: list[bool] = []
 
 
