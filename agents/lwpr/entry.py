@@ -13,9 +13,11 @@ few tens) and most are sums in a fixed order, which LLVM may not vectorise witho
 reassociating them. What it can vectorise gains little at these lengths, while each vectorised
 loop adds checks of the trip count and of pointer overlap on every entry and bloats the code
 around it. Measured side by side with the reference C library (``crs-gym benchmark lwpr
---reference``), batch updates, project / C: 2-D cross 1.04 -> 1.13, 9 -> 3 models 2.74 -> 2.83
-and 6.20 -> 6.49, 20-D cross 1.14 -> 1.10 and 2.58 -> 2.47. The results are the same bit for
-bit: the vectoriser keeps the order of the floating-point operations.
+--reference``) on the kernels before their branch-free meta-learning sums
+(:func:`agents.lwpr.metric._pair_sums`), batch updates, project / C: 2-D cross 1.04 -> 1.13,
+9 -> 3 models 2.74 -> 2.83 and 6.20 -> 6.49, 20-D cross 1.14 -> 1.10 and 2.58 -> 2.47. The
+results are the same bit for bit: the vectoriser keeps the order of the floating-point
+operations.
 
 The switch is numba's own setting of the ``NUMBA_LOOP_VECTORIZE`` environment variable,
 ``numba.config.LOOP_VECTORIZE``, which numba reads whenever it optimises a module: it is turned

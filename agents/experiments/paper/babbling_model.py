@@ -139,7 +139,10 @@ def _measure(task: tuple[RecordedRun, bool, int]) -> dict[str, Any]:
     out: dict[str, Any] = {"init": run.init, "seed": run.seed, "reset_lambda": reset,
                            "cycles": cycles}  # fmt: skip
     if run.init == "mb":
-        lam = [float(np.median(agent.lwpr.rf_field(k, "lambda")[:, 0])) for k in range(3)]
+        lam = [
+            float(np.median(agent.lwpr.rf_field(k, "lambda")[:, 0]))
+            for k in range(agent.lwpr.n_out)
+        ]
         out.update(after_babbling=_field_stats(agent.lwpr, X), lambda_median=lam)
     result = run_agent(agent, run.env_id, cycles, seed=run.seed, env_kwargs=run.env_kwargs,
                        progress=False)  # fmt: skip
