@@ -49,7 +49,8 @@ def _drain(executor: Executor) -> dict:
 @pytest.fixture(scope="module")
 def ray_two_cpus():
     """A local Ray instance of 2 CPUs, shared by this module's tests."""
-    ray = pytest.importorskip("ray", reason="the ray backend needs the scale extra (ray)")
+    import ray
+
     from agents.experiments.backends import start_ray
 
     started = start_ray(2)

@@ -27,6 +27,7 @@ from agents.experiments.paper.summary import (
 from agents.experiments.paper.tables import Table, pm
 from agents.experiments.runspec import BabblingSpec, code_version, collect_babbling_file
 from crs_gym.presets import plant_digest
+from tests.helpers import without_packages
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = Settings(
@@ -190,7 +191,6 @@ def test_a_corrupt_record_is_named_and_rerun(tiny, tmp_path, capsys) -> None:
 
 @pytest.mark.slow
 def test_the_ray_backend_gives_the_same_tables(tiny, tmp_path) -> None:
-    pytest.importorskip("ray", reason="the ray backend needs the scale extra (ray)")
     out = tmp_path / "ray"
     reproduce(TINY, out, workers=2, backend="ray")
     for name in (*TABLE_NAMES, "per_cycle"):
@@ -202,13 +202,7 @@ def test_the_ray_backend_gives_the_same_tables(tiny, tmp_path) -> None:
 def test_without_the_rl_extra_everything_runs(tmp_path) -> None:
     """Residual inference needs neither stable-baselines3 nor torch: with both absent, the
     reproduction still runs every run, the residual policies included."""
-    code = (
-        "import sys\n"
-        "class NotInstalled:\n"
-        "    def find_spec(self, name, path=None, target=None):\n"
-        "        if name.partition('.')[0] in ('torch', 'stable_baselines3'):\n"
-        "            raise ModuleNotFoundError(f'No module named {name!r}')\n"
-        "sys.meta_path.insert(0, NotInstalled())\n"
+    code = without_packages("torch", "stable_baselines3") + (
         "from agents.experiments.commands.reproduce import main\n"
         "code = main(sys.argv[1:])\n"
         "assert 'torch' not in sys.modules and 'stable_baselines3' not in sys.modules\n"

@@ -12,7 +12,7 @@ def _bash_blocks(text: str) -> list[str]:
     return re.findall(r"```bash\n(.*?)```", text, flags=re.DOTALL)
 
 
-def test_ci_runs_the_readme_test_command() -> None:
+def test_ci_runs_the_readme_set_up_commands() -> None:
     readme = (ROOT / "README.md").read_text()
     commands = [line for block in _bash_blocks(readme) for line in block.splitlines()
                 if line.startswith("pip install")]  # fmt: skip
@@ -21,6 +21,7 @@ def test_ci_runs_the_readme_test_command() -> None:
     assert "reproduce_paper.py --quick" in main_job
     ci = (ROOT / ".ci" / "run").read_text()
     assert f"TEST_CMD='{tests}'" in ci
+    assert f"MAIN_CMD='{main_job}'" in ci
     assert tests.endswith("python -m pytest")
 
 

@@ -14,8 +14,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
-
-pytest.importorskip("stable_baselines3", reason="training needs the rl extra")
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from agents import ControlSpec, make_agent

@@ -14,8 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-pytest.importorskip("stable_baselines3", reason="training needs the rl extra")
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from agents.experiments import train_residual as tr

@@ -162,7 +162,6 @@ def test_two_workers_give_the_same_results_as_one(local, tmp_path) -> None:
 
 
 def test_the_ray_backend_gives_the_same_results(local, tmp_path) -> None:
-    pytest.importorskip("ray", reason="the ray backend needs the scale extra (ray)")
     _, reference = local
     result = run_sweep(
         specs_from_fields(SWEEP), tmp_path, backend="ray", workers=2, store=True, progress=False
@@ -173,8 +172,6 @@ def test_the_ray_backend_gives_the_same_results(local, tmp_path) -> None:
 
 @pytest.mark.parametrize("backend", ["local", "ray"])
 def test_failures_are_reported_per_run_after_the_rest(backend, tmp_path) -> None:
-    if backend == "ray":
-        pytest.importorskip("ray", reason="the ray backend needs the scale extra (ray)")
     specs = [
         RunSpec("good", "pd", {}, env_kwargs=FAST, seed=1),
         RunSpec("bad", "pd", {"gain": 1.0}, env_kwargs=FAST),

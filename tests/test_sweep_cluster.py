@@ -26,8 +26,6 @@ from agents.experiments.sweep import run_sweep
 from agents.experiments.sweepfile import specs_from_fields
 from tests.test_sweep import SWEEP, _toml
 
-ray = pytest.importorskip("ray", reason="the cluster test needs Ray (the scale extra)")
-
 ROOT = Path(__file__).resolve().parents[1]
 LOOPBACK = {"RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}
 #: ``ray start`` for a worker node, keeping --node-ip-address=127.0.0.1 as given.

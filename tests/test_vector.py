@@ -58,9 +58,8 @@ def test_make_vec_is_reproducible() -> None:
 
 
 def test_stable_baselines3_subproc_vec_env_gives_the_same_rollouts() -> None:
-    vec_env = pytest.importorskip(
-        "stable_baselines3.common.vec_env", reason="SubprocVecEnv comes with the rl extra"
-    )
+    from stable_baselines3.common import vec_env
+
     # a worker process has not imported crs_gym: the "module:id" form imports it first
     envs = vec_env.SubprocVecEnv([lambda: gym.make(f"crs_gym:{FIG8}", **KWARGS)] * 2)
     try:

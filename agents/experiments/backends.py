@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import agents
+from agents.optional import require
 
 if TYPE_CHECKING:
     from agents.experiments.ray_pool import RayPool
@@ -51,10 +52,7 @@ def check_backend(backend: str, workers: int, address: str | None) -> None:
     if address is not None and backend != "ray":
         raise ValueError(f"address={address!r} needs backend='ray'")
     if backend == "ray":
-        try:
-            import ray  # noqa: F401
-        except ImportError as err:
-            raise ValueError("backend='ray' needs Ray: pip install 'crs-gym[scale]'") from err
+        require("ray", "backend='ray'")  # fails here, before any run, when Ray is missing
 
 
 def exit_with_parent(warm: Callable[[], None] | None = None) -> None:
@@ -136,7 +134,7 @@ class Executor:
         if self._ray is not None:
             self._ray.shutdown()
         if self._started_ray:
-            import ray
+            ray = require("ray", "backend='ray'")
 
             ray.shutdown()
 
@@ -226,7 +224,7 @@ def start_ray(workers: int, address: str | None = None) -> bool:
     workers at normal priority (``RAY_worker_niceness=0`` unless set): Ray's default of 15
     starves them on a machine shared with other programs, which the local pool does not.
     """
-    import ray
+    ray = require("ray", "backend='ray'")
 
     if ray.is_initialized():
         return False
@@ -253,6 +251,6 @@ def ray_pool_size(workers: int, address: str | None) -> int:
     (``address``), one per CPU the cluster has when the sweep starts."""
     if address is None:
         return workers
-    import ray
+    ray = require("ray", "backend='ray'")
 
     return max(1, int(ray.cluster_resources().get("CPU", 1)))

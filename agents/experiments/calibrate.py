@@ -27,6 +27,7 @@ import numpy as np
 from agents import ControlSpec, make_agent
 from agents.experiments.backends import exit_with_parent
 from agents.experiments.runner import run_agent
+from agents.optional import require
 from crs_gym.presets import preset_path
 
 ENV_ID = "crs_gym/A460Figure8-v0"
@@ -195,7 +196,7 @@ def calibrate(
     :param report: called after each generation with its index and the best cost so far.
     :param kp_max: the gains' upper bound (V/rad).
     """
-    import cma
+    cma = require("cma", "crs-gym calibrate")
 
     for name, value in (("generations", generations), ("popsize", popsize), ("workers", workers)):
         if not (isinstance(value, int) and value >= 1):

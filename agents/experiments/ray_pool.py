@@ -21,6 +21,7 @@ from collections.abc import Callable, Hashable
 from typing import Any
 
 from agents.experiments.backends import Outcome
+from agents.optional import require
 
 
 class _Worker:
@@ -53,7 +54,7 @@ class RayPool:
     def __init__(
         self, fn: Callable[[Any], Any], warm: Callable[[], None] | None, size: int
     ) -> None:
-        import ray
+        ray = require("ray", "backend='ray'")
 
         if not (isinstance(size, int) and size >= 1):
             raise ValueError(f"size={size!r} must be an int >= 1")
@@ -94,7 +95,7 @@ class RayPool:
 
     def wait_one(self) -> Outcome:
         """Block until a task finishes; its ``(tag, value, error)`` (``error`` None on success)."""
-        import ray
+        ray = require("ray", "backend='ray'")
 
         while True:
             if self._failed:
@@ -130,7 +131,7 @@ class RayPool:
 
     def shutdown(self) -> None:
         """Stop every actor (tasks still queued or running are dropped)."""
-        import ray
+        ray = require("ray", "backend='ray'")
 
         running = [actor for _, actor in self._running.values()]
         for actor in [*self._idle, *self._starting.values(), *running]:

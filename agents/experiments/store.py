@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 from agents.experiments.provenance import code_version
 from agents.files import atomic_path, check_output_path
+from agents.optional import require
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -75,8 +76,8 @@ def rows(record: RunRecord) -> list[dict[str, Any]]:
 
 def write_part(out: str | Path, record: RunRecord) -> Path:
     """Write one run's rows to ``OUT/store/<name>.parquet`` atomically."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+    pa = require("pyarrow", "the results store")
+    pq = require("pyarrow.parquet", "the results store")
 
     path = Path(out) / STORE_DIR / f"{record.spec.name}.parquet"
     table = pa.Table.from_pylist(rows(record))
@@ -91,7 +92,7 @@ def load_results(directory: str | Path) -> pd.DataFrame:
     :param directory: the sweep folder (holding ``store/``) or the ``store`` folder itself.
     :raises FileNotFoundError: when there is no part file.
     """
-    import pandas as pd
+    pd = require("pandas", "reading the results store")
 
     folder = Path(directory)
     if (folder / STORE_DIR).is_dir():

@@ -38,6 +38,7 @@ from agents.experiments.backends import idle_between_tasks, start_ray
 from agents.experiments.provenance import machine, provenance
 from agents.experiments.runspec import RunSpec
 from agents.experiments.sweep import run_sweep
+from agents.optional import require
 
 #: The benchmark's runs: LWPR-FF (RBD), 2 cycles of a figure-8 at the paper's Tc, one seed each.
 BENCH_TC = 8.0
@@ -116,7 +117,7 @@ def _time_one(backend: str, workers: int, specs: list[RunSpec]) -> Timing:
     finally:
         shutil.rmtree(out, ignore_errors=True)
         if backend == "ray":
-            import ray
+            ray = require("ray", "backend='ray'")
 
             ray.shutdown()
     if result.failures:

@@ -2,7 +2,7 @@
 
 A user's mistake (a bad value, a missing file, a path that cannot be written) ends with one
 line ``crs-gym CMD: error: ...`` on stderr and exit code 2, the convention of ``argparse``;
-no traceback.
+no traceback. A package of an extra that is not installed ends the same way, with exit code 1.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from agents.experiments.backends import BACKENDS
+from agents.optional import MissingExtra
 
 #: Exceptions that mean "the user's input was wrong", answered with a message and rc 2.
 USER_ERRORS = (ValueError, TypeError, FileNotFoundError, NotADirectoryError, PermissionError)
@@ -45,6 +46,9 @@ def run_command(
     except USER_ERRORS as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
+    except MissingExtra as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"{parser.prog}: interrupted; files already written are complete", file=sys.stderr)
         return 130

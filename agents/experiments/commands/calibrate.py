@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from agents.experiments.commands._common import make_parser, run_command
 from agents.files import atomic_write_text, check_output_path
+from agents.optional import require
 
 
 def _handle(args: argparse.Namespace) -> int:
@@ -27,6 +28,7 @@ def _handle(args: argparse.Namespace) -> int:
 
     plant_path = check_output_path(args.out_plant)
     report_path = check_output_path(args.out_report)
+    require("cma", "crs-gym calibrate")  # before the progress bar: no half-started run
     bar = tqdm(total=args.generations, desc="calibrate", unit="generation")
 
     def progress(generation: int, best: float) -> None:

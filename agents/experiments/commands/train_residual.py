@@ -20,10 +20,11 @@ from types import FrameType
 from typing import Any
 
 from agents.experiments.commands._common import make_parser, run_command
+from agents.optional import MissingExtra, require
 
 
 def _parser() -> argparse.ArgumentParser:
-    from agents.experiments.train_residual import TrainConfig
+    TrainConfig = require("agents.experiments.train_residual", "crs-gym train-residual").TrainConfig
 
     parser = make_parser("train-residual", __doc__)
     parser.add_argument("--out", required=True, help="output policy folder")
@@ -53,23 +54,17 @@ def _terminate(signum: int, frame: FrameType | None) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from agents.experiments.train_residual import (
-        TrainConfig,
-        check_destination,
-        convert_sb3_policy,
-        train_residual,
-    )
-
+    tr = require("agents.experiments.train_residual", "crs-gym train-residual")
     opts = vars(args)
     out, force, src = opts.pop("out"), opts.pop("force"), opts.pop("convert")
     progress, tb = not opts.pop("no_progress"), opts.pop("tensorboard_log")
-    check_destination(out, force)
+    tr.check_destination(out, force)
     if src is not None:
-        convert_sb3_policy(src, out, trust_pickle=True)
+        tr.convert_sb3_policy(src, out, trust_pickle=True)
         print(f"converted {src} to {out}")
         return 0
-    config = TrainConfig(**{**opts, "net_arch": tuple(opts["net_arch"])})
-    meta = train_residual(config, out, progress=progress, tensorboard_log=tb, force=force)
+    config = tr.TrainConfig(**{**opts, "net_arch": tuple(opts["net_arch"])})
+    meta = tr.train_residual(config, out, progress=progress, tensorboard_log=tb, force=force)
     best = meta["best"]
     print(
         f"{meta['steps']} steps in {meta['wall_time_s']:.0f} s; best eval mean step reward "
@@ -82,7 +77,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Parse the arguments (every :class:`TrainConfig` field is an option), train or convert."""
     if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
         signal.signal(signal.SIGTERM, _terminate)
-    return run_command(_parser(), _run, argv)
+    try:
+        parser = _parser()
+    except MissingExtra as err:  # the options come from TrainConfig, in the rl extra's module
+        print(f"crs-gym train-residual: error: {err}", file=sys.stderr)
+        return 1
+    return run_command(parser, _run, argv)
 
 
 if __name__ == "__main__":
