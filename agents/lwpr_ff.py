@@ -53,22 +53,44 @@ PRIOR_DERIVATIVES = ("analytic", "numeric")
 #: 1.0 rad/s; accelerations 1.0, 0.6, 1.0 rad/s^2. One value, 0.5, is within a factor of two of
 #: each, so one normalised unit is a comparable fraction of the task in every input.
 NORM_IN_DEFAULT = (0.5,) * 9
-#: LWPR hyper-parameters (:class:`agents.lwpr.LWPRParams`) this agent sets; the others keep
-#: the library's (reference C library) defaults, and the option ``lwpr={...}`` overrides any.
-#: ``norm_out`` 5 V is the size of the volts the figure-8 needs (gravity and back-EMF, up to
-#: about 10 V). ``init_D`` sets the width of a new receptive field, ``1 / sqrt(D)`` = 0.5
-#: normalised units (0.25 rad, rad/s or rad/s^2, a quarter to a half of each range), and
-#: ``w_gen`` how far apart new ones are made (a new RF where no RF is activated above 0.2):
-#: wide fields keep the RF count, and so the per-step cost, small. ``init_alpha`` 10, not the
-#: library's 50: with 50, an empty model updated every 1 ms (``init="none"``,
-#: ``update_every=1``) on the figure-8 at Tc = 2 s drives its distance metrics unstable and
-#: the arm into the elbow's joint limit within 0.4 s; with 10 it tracks.
+#: LWPR hyper-parameters (:class:`agents.lwpr.LWPRParams`) this agent sets; every other one
+#: keeps the reference C library's default, and the option ``lwpr={...}`` overrides any. Both
+#: are scales of the task, taken from the paper's configuration and no learning result: the
+#: inputs as above, and ``norm_out`` 5 V, the size of the volts the nominal model needs on the
+#: paper's figure-8 (gravity and back-EMF, up to about 10 V). The receptive fields' initial
+#: size, creation threshold and learning rate (``init_D``, ``w_gen``, ``init_alpha``) are the
+#: library's: the paper does not give them. (Until version 0.1 this agent set ``init_D`` 4,
+#: ``w_gen`` 0.2 and ``init_alpha`` 10 without such a source; ``crs-gym sensitivity`` runs
+#: those as a variant.)
 LWPR_DEFAULTS: dict[str, Any] = {
     "norm_in": list(NORM_IN_DEFAULT),
     "norm_out": 5.0,
-    "init_D": 4.0,
-    "init_alpha": 10.0,
-    "w_gen": 0.2,
+}
+#: Where each LWPR-FF setting comes from: the paper, the reference library's default, or a
+#: reason from the paper's configuration that uses no learning result. The README's settings
+#: table is this (``tests/test_lwpr_ff.py`` checks the two and the code agree). LWPR parameters
+#: not named here are the library's defaults.
+SETTING_SOURCES: dict[str, str] = {
+    "inputs": "paper, eq. (16): (q, q̇, q̈_d) -> v_m, with q the encoder reading and q̇ its "
+    "filtered derivative (what the arm measures), q̈_d the desired acceleration",
+    "update_every": "paper, Sec. 5.1: updates at 100 Hz, every 10th 1 ms sample",
+    "babble_points": "paper, Sec. 5.3: 50,000 motor-babbling points (the full reproduction)",
+    "norm_in": "configuration: within a factor of two of each input's peak-to-peak range on "
+    "the paper's figure-8 at Tc = 8 s",
+    "norm_out": "configuration: the size of the volts the nominal model needs on the figure-8",
+    "kp": "the FF controller's gains, fitted with the plant to Table 1",
+    "kd": "the FF controller's damping (a fixed controller's setting; agents/pd.py says why)",
+    "cutoff_hz": "configuration: passes the figure-8's motion (< 1 Hz), damps the "
+    "one-count-per-ms differentiation noise (as CT's filter, Sec. 5.3)",
+    "learn_from_s": "reference library: learns from every point it is given",
+    "prior_derivatives": "paper, eq. (14) exactly (eq. 15's perturbation with tol 1e-5 "
+    "approximates it; `numeric` runs eq. 15)",
+    "prior_weight": "Algorithm 1: the fewest pseudo-points (2 n_in + 1) that determine a new "
+    "RF's linear model",
+    "reset_lambda": "reference library: forgetting factors are never reset",
+    "init_D": "reference library default (the paper gives none)",
+    "init_alpha": "reference library default (the paper gives none)",
+    "w_gen": "reference library default (the paper gives none)",
 }
 
 

@@ -27,7 +27,7 @@ LAST_JOINT = (1.2, 0.8, 1.1)
 def _series(joint: np.ndarray, task: np.ndarray) -> Series:
     """A one-seed series from per-cycle joint and task errors, each ``(C, 3)``."""
     joint, task = np.asarray(joint, float)[None], np.asarray(task, float)[None]
-    return Series(joint, task, None, np.array([1.0]), [])
+    return Series(joint, task, None, np.array([1.0]), [], joint, task)
 
 
 def _fixed(joint: tuple[float, ...], task: tuple[float, ...]) -> Series:

@@ -3,6 +3,7 @@ cycles, save/load continuity, babbling data, options."""
 
 from __future__ import annotations
 
+import inspect
 import itertools
 from pathlib import Path
 
@@ -13,10 +14,14 @@ from agents import make_agent
 from agents.babbling import BabblingData
 from agents.base import ControlSpec
 from agents.experiments.babbling import collect_babbling
+from agents.experiments.commands.reproduce import FULL as REPRODUCE_FULL
 from agents.experiments.runner import build_agent, control_spec, run_agent
-from agents.lwpr_ff import LWPRFFAgent
+from agents.lwpr import LWPRParams
+from agents.lwpr_ff import LWPR_DEFAULTS, SETTING_SOURCES, LWPRFFAgent
 from agents.nominal import nominal_model
 from tests.helpers import FIG8
+
+ROOT = Path(__file__).resolve().parents[1]
 
 FAST = {"Tc": 2.0}
 
@@ -188,3 +193,47 @@ def test_mb_init_trains_on_the_babbling_data(spec: ControlSpec, tmp_path: Path) 
 def test_bad_options_are_named(spec: ControlSpec, options: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         make_agent("lwpr-ff", spec, **options)
+
+
+def _setting_values() -> dict[str, str]:
+    """Each LWPR-FF setting's value as the README's table writes it, read from the code."""
+    params = inspect.signature(LWPRFFAgent.__init__).parameters
+
+    def text(value: object) -> str:
+        if isinstance(value, list | tuple):
+            if len(set(value)) == 1:
+                return f"{text(value[0])} (each of {len(value)})"
+            return " / ".join(text(v) for v in value)
+        return f"{value:g}" if isinstance(value, float) else str(value)
+
+    library = LWPRParams()
+    n_in = 9
+    values = {
+        "inputs": f"(q, q̇, q̈_d), {n_in} → 3",
+        "babble_points": f"{REPRODUCE_FULL['babble_points']:,}",
+        "norm_in": text(LWPR_DEFAULTS["norm_in"]),
+        "norm_out": text(LWPR_DEFAULTS["norm_out"]),
+        "prior_weight": f"2 n_in + 1 = {2 * n_in + 1}",
+    }
+    for name in ("update_every", "kp", "kd", "cutoff_hz", "learn_from_s", "reset_lambda"):
+        values[name] = text(params[name].default)
+    values["prior_derivatives"] = params["prior_derivatives"].default
+    for name in ("init_D", "init_alpha", "w_gen"):
+        values[name] = text(getattr(library, name))
+    return values
+
+
+def test_the_readme_settings_table_is_the_code() -> None:
+    """Every LWPR-FF setting in the README with the code's value and its stated source; a
+    setting whose source is the library has the library's value."""
+    readme = (ROOT / "README.md").read_text()
+    section = readme.split("#### LWPR-FF's settings", 1)[1].split("\n#", 1)[0]
+    rows = [line.split(" | ") for line in section.splitlines() if line.startswith("| `")]
+    table = {name.strip("| `"): (value, source.rstrip(" |")) for name, value, source in rows}
+    values = _setting_values()
+    assert set(table) == set(SETTING_SOURCES) == set(values)
+    for name, (value, source) in table.items():
+        assert (value, source) == (values[name], SETTING_SOURCES[name]), name
+    library, used = LWPRParams(), LWPRFFAgent(control_spec(FIG8), init="none").lwpr.params
+    for name in sorted(set(LWPRParams.names()) - set(LWPR_DEFAULTS)):
+        assert getattr(used, name) == getattr(library, name), name

@@ -14,6 +14,7 @@ import pytest
 from agents.experiments.runner import RunResult, build_agent, parse_options, run_agent
 from agents.lwpr_ff import LWPRFFAgent
 from agents.pd import KD_DEFAULT, KP_DEFAULT
+from crs_gym.kinematics import ArmKinematics
 from scripts.evaluate import main
 from tests.helpers import FIG8
 
@@ -26,7 +27,13 @@ CYCLE_KEYS = {
     "rms_task_mm",
     "rms_task_mm_avg",
     "num_rfs",
+    "rms_joint_deg_link",
+    "rms_joint_deg_link_avg",
+    "rms_task_mm_link",
+    "rms_task_mm_link_avg",
 }
+#: One encoder count (deg): 1000 lines x 4 x gear ratio 100 per turn.
+COUNT_DEG = 360.0 / 400_000
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +48,10 @@ def _stepped_by_hand(
 ) -> tuple[dict[int, list], list[np.ndarray]]:
     """Step a 1 ms env with a PD agent made for ``frame_skip`` ms, holding each action for
     ``frame_skip`` steps; per cycle, the errors of every 1 ms step, from the observation's
-    desired angles and the info's true state. Also the true angles at each frame's end."""
+    desired angles: ``(joint, task)`` of the encoder reading (the observation's ``q`` and its
+    forward kinematics), then of the info's true state. Also the true angles at each frame's
+    end."""
+    kinematics = ArmKinematics()
     agent = build_agent("pd", FIG8, {**FAST, "frame_skip": frame_skip})
     env = gym.make(FIG8, n_cycles=n_cycles, **FAST)
     obs, info = env.reset(seed=seed)
@@ -56,8 +66,10 @@ def _stepped_by_hand(
             step += 1
             done = terminated or truncated
             if 0 <= info["cycle"] < n_cycles:  # a cycle is [start, end)
-                e_joint = obs[6:9].astype(np.float64) - info["q"]
-                errors.setdefault(info["cycle"], []).append((e_joint, info["x_d"] - info["x"]))
+                q_d, q_enc = obs[6:9].astype(np.float64), obs[0:3].astype(np.float64)
+                e_enc = (q_d - q_enc, info["x_d"] - kinematics.fk(q_enc))
+                e_link = (q_d - info["q"], info["x_d"] - info["x"])
+                errors.setdefault(info["cycle"], []).append((*e_enc, *e_link))
             if done:
                 break
         frame_ends.append(info["q"].copy())
@@ -65,9 +77,11 @@ def _stepped_by_hand(
     return errors, frame_ends
 
 
-def _rms(errors: list) -> tuple[np.ndarray, np.ndarray]:
-    joint = np.array([e for e, _ in errors])
-    task = np.array([t for _, t in errors])
+def _rms(errors: list, link: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """RMS joint (deg) and task (mm) errors of one cycle's steps, from the encoders or
+    (``link``) of the true state."""
+    joint = np.array([e[2 if link else 0] for e in errors])
+    task = np.array([e[3 if link else 1] for e in errors])
     return (
         np.rad2deg(np.sqrt(np.mean(joint**2, axis=0))),
         1e3 * np.sqrt(np.mean(task**2, axis=0)),
@@ -82,12 +96,55 @@ def test_metrics_are_the_rms_of_every_step_of_an_independently_stepped_env(frame
     assert [c.cycle for c in result.cycles] == sorted(errors) == [0, 1]  # lead-in not scored
     for c in result.cycles:
         assert len(errors[c.cycle]) == 2000  # every 1 ms step of the 2 s cycle
-        joint, task = _rms(errors[c.cycle])
         # the observation's q_d is float32: the runner uses the exact reference
+        joint, task = _rms(errors[c.cycle])
         np.testing.assert_allclose(c.rms_joint_deg, joint, rtol=1e-4)
         np.testing.assert_allclose(c.rms_task_mm, task, rtol=1e-12)
+        joint, task = _rms(errors[c.cycle], link=True)
+        np.testing.assert_allclose(c.rms_joint_deg_link, joint, rtol=1e-4)
+        np.testing.assert_allclose(c.rms_task_mm_link, task, rtol=1e-12)
         assert c.rms_joint_deg_avg == pytest.approx(np.mean(c.rms_joint_deg), rel=1e-12)
+        assert c.rms_task_mm_link_avg == pytest.approx(np.mean(c.rms_task_mm_link), rel=1e-12)
         assert c.num_rfs is None
+
+
+def test_encoder_and_link_scores_differ_by_quantisation_on_a_rigid_plant() -> None:
+    """On the ideal plant the encoders read the link angles, quantised: the two scores agree
+    to within one count per joint."""
+    env_kwargs = {**FAST, "plant": "ideal", "sensor_noise": 0.0}
+    result = run_agent(build_agent("ff", FIG8, env_kwargs), FIG8, 1, 0, env_kwargs, progress=False)
+    (c,) = result.cycles
+    difference = np.abs(np.subtract(c.rms_joint_deg, c.rms_joint_deg_link))
+    assert np.all(difference <= COUNT_DEG), difference / COUNT_DEG
+    assert np.all(difference > 0)  # quantised, so not the same numbers
+
+
+def test_encoder_scores_see_the_motor_angle_not_the_link_on_a_compliant_plant() -> None:
+    """On the paper plant the encoders sit on the motors: the encoder score is the error of the
+    motor angle / gear ratio (``info["motor_angle"]``, computed here step by step), to within
+    one count; the link score that of ``info["q"]``; they differ by the drives' deflection."""
+    env_kwargs = {**FAST, "plant": "paper", "sensor_noise": 0.0}
+    env = gym.make(FIG8, n_cycles=1, **env_kwargs)
+    agent = build_agent("ff", FIG8, env_kwargs)
+    obs, info = env.reset(seed=0)
+    agent.reset(obs)
+    motor, link, done = [], [], False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(agent.act(obs))
+        done = terminated or truncated
+        if info["cycle"] == 0:
+            q_d = obs[6:9].astype(np.float64)
+            motor.append(q_d - info["motor_angle"])
+            link.append(q_d - info["q"])
+    env.close()
+    rms_motor = np.rad2deg(np.sqrt(np.mean(np.square(motor), axis=0)))
+    rms_link = np.rad2deg(np.sqrt(np.mean(np.square(link), axis=0)))
+    result = run_agent(build_agent("ff", FIG8, env_kwargs), FIG8, 1, 0, env_kwargs, progress=False)
+    (c,) = result.cycles
+    assert np.all(np.abs(np.subtract(c.rms_joint_deg, rms_motor)) <= COUNT_DEG + 1e-4 * rms_motor)
+    np.testing.assert_allclose(c.rms_joint_deg_link, rms_link, rtol=1e-4)
+    # the flexsplines deflect by many counts (the shoulder's gravity sag alone is ~20)
+    assert np.max(np.abs(rms_motor - rms_link)) > 5 * COUNT_DEG
 
 
 def test_holding_actions_is_the_envs_own_frame_skip() -> None:

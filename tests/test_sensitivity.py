@@ -36,23 +36,23 @@ def test_each_variant_changes_only_its_own_setting() -> None:
     assert rigid.env_kwargs == SMALL.env_kwargs and rigid.lwpr_ff == {}
     tc = variant_settings(SMALL, BY_NAME["tc-6"])
     assert tc.env_kwargs == {**SMALL.env_kwargs, "Tc": 6.0} and tc.plant == "paper"
-    init_d = variant_settings(SMALL, BY_NAME["init-D-2"])
-    assert init_d.lwpr_ff == {"lwpr": {"init_D": 2.0}} and init_d.plant == "paper"
+    init_d = variant_settings(SMALL, BY_NAME["init-D-8"])
+    assert init_d.lwpr_ff == {"lwpr": {"init_D": 8.0}} and init_d.plant == "paper"
     with pytest.raises(ValueError, match="plant variants need a preset plant"):
         variant_settings(Settings(plant={"base": "paper"}), BY_NAME["rigid"])
 
 
 def test_the_plan_labels_runs_by_variant_and_runs_a_shared_run_once() -> None:
-    study = sensitivity_plan(SMALL, [BY_NAME[n] for n in ("default", "init-D-2", "noise-0")])
+    study = sensitivity_plan(SMALL, [BY_NAME[n] for n in ("default", "init-D-8", "noise-0")])
     labels = {s.label for s in study.specs}
     assert len(labels) == len(study.specs)
     assert not any(s.label.endswith("-payload") or s.trace_cycles for s in study.specs)
     # a learner variant changes only LWPR-FF: PD, FF and CT are the default's runs
-    assert dict(study.members["init-D-2"])["ff"] == "default~ff"
-    assert dict(study.members["init-D-2"])["lwpr-rbd"] == "init-D-2~lwpr-rbd"
+    assert dict(study.members["init-D-8"])["ff"] == "default~ff"
+    assert dict(study.members["init-D-8"])["lwpr-rbd"] == "init-D-8~lwpr-rbd"
     assert dict(study.members["noise-0"])["ff"] == "noise-0~ff"  # the task changes every run
     spec = {s.label: s for s in study.specs}
-    assert spec["init-D-2~lwpr-rbd"].options["lwpr"] == {"init_D": 2.0}
+    assert spec["init-D-8~lwpr-rbd"].options["lwpr"] == {"init_D": 8.0}
     assert spec["noise-0~pd"].env_kwargs["sensor_noise"] == 0.0
     assert len(study.specs) == 6 + 3 + 6
     with pytest.raises(ValueError, match="distinct"):

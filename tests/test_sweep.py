@@ -139,9 +139,9 @@ def test_the_store_holds_one_row_per_run_and_cycle(local, tmp_path) -> None:
     for record in result.records:
         rows = frame[frame["name"] == record.spec.name].sort_values("cycle")
         cycles = record.run["cycles"]
-        np.testing.assert_array_equal(rows["task_rms_mm_y"], [c["rms_task_mm"][1] for c in cycles])
+        np.testing.assert_array_equal(rows["rms_task_mm_y"], [c["rms_task_mm"][1] for c in cycles])
         np.testing.assert_array_equal(
-            rows["joint_rms_deg_avg"], [c["rms_joint_deg_avg"] for c in cycles]
+            rows["rms_joint_deg_avg"], [c["rms_joint_deg_avg"] for c in cycles]
         )
         assert set(rows["env.sensor_noise"]) == {record.spec.env_kwargs["sensor_noise"]}
         assert set(rows["key"]) == {record.key}
@@ -152,7 +152,7 @@ def test_the_store_holds_one_row_per_run_and_cycle(local, tmp_path) -> None:
     import pandas as pd
 
     again = pd.read_csv(csv)
-    np.testing.assert_allclose(again["task_rms_mm_avg"], frame["task_rms_mm_avg"], rtol=1e-15)
+    np.testing.assert_allclose(again["rms_task_mm_avg"], frame["rms_task_mm_avg"], rtol=1e-15)
 
 
 def test_two_workers_give_the_same_results_as_one(local, tmp_path) -> None:
@@ -255,9 +255,9 @@ def test_final_errors_take_each_runs_last_cycle(local) -> None:
     from agents.experiments.sweep_plots import final_errors
 
     out, result = local
-    final = final_errors(load_results(out), "task_rms_mm_avg")
+    final = final_errors(load_results(out), "rms_task_mm_avg")
     expected = {r.spec.name: r.run["cycles"][-1]["rms_task_mm_avg"] for r in result.records}
-    assert dict(zip(final["name"], final["task_rms_mm_avg"], strict=True)) == expected
+    assert dict(zip(final["name"], final["rms_task_mm_avg"], strict=True)) == expected
 
 
 def test_a_sweep_from_the_command_line_alone(tmp_path, capsys) -> None:
@@ -272,7 +272,7 @@ def test_a_sweep_from_the_command_line_alone(tmp_path, capsys) -> None:
         f"pd_kp={kp}_seed{s}" for kp in (150.0, 250.0) for s in (0, 1)
     )
     assert set(frame["opt.kp"]) == {150.0, 250.0} and set(frame["env.Tc"]) == {2.0}
-    by_kp = frame.groupby("opt.kp")["joint_rms_deg_avg"].mean()
+    by_kp = frame.groupby("opt.kp")["rms_joint_deg_avg"].mean()
     assert by_kp[250.0] < by_kp[150.0]  # stiffer PD tracks better
 
 

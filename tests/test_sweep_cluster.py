@@ -128,7 +128,7 @@ def test_a_sweep_on_a_two_node_cluster_equals_the_local_backend(cluster, tmp_pat
         specs_from_fields(SWEEP), tmp_path / "local", workers=1, store=True, progress=False
     )
     remote, here = load_results(out), load_results(tmp_path / "local")
-    metrics = [c for c in here.columns if c.startswith(("joint_rms", "task_rms", "rfs_"))]
+    metrics = [c for c in here.columns if c.startswith(("rms_joint", "rms_task", "rfs_"))]
     assert len(here) == 16 and list(remote["key"]) == list(here["key"])
     assert remote[metrics].equals(here[metrics])
     assert len(local.records) == 8

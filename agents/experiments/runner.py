@@ -1,9 +1,17 @@
 """Run any agent on any env for N trajectory cycles and score it per cycle (paper Sec. 5.3).
 
 One continuing episode: learning carries across cycles, as in the paper's 50-cycle runs. The
-scores are the RMS joint error per joint (deg, true ``q`` against ``q_d``) and the RMS task-space
-error per axis (mm, true tool position against the desired one) of each cycle; the lead-in
-(cycle -1) is not scored. The true state comes from ``info``, which the agent never sees.
+scores are the RMS joint error per joint (deg) and the RMS task-space error per axis (mm) of
+each cycle; the lead-in (cycle -1) is not scored.
+
+The scores are what the real arm's sensors give, as in the paper's Tables 1-2: its encoders sit
+on the motors, before the harmonic drive, so the joint error is ``q_d`` less the encoder reading
+(the observation's ``q``: motor angle / gear ratio, quantised), and the task error is ``x_d`` less
+the forward kinematics of that reading. The simulator's truth is kept beside them in the
+``*_link`` fields: the true link angles (``info["q"]``) and the true tool position
+(``info["x"]``), which no sensor of the arm measures and the agent never sees. On a rigid plant
+the two differ by the encoder's quantisation and noise only; on a compliant one also by the
+drive's deflection (e.g. the flexspline's gravity sag).
 """
 
 from __future__ import annotations
@@ -21,10 +29,13 @@ from tqdm.auto import tqdm
 
 import crs_gym  # noqa: F401  (registers the envs)
 from agents.base import Agent, ControlSpec, make_agent
+from crs_gym.kinematics import ArmKinematics, tool_position_into
+from crs_gym.layout import OBS_SLICES
 from crs_gym.presets import DEFAULT_PRESET, plant_digest
 
 DEFAULT_ENV_ID = "crs_gym/A460Figure8-v0"
 _PROGRESS_CHUNK = 500  # steps per progress-bar refresh
+_Q_OBS = OBS_SLICES["q"]
 
 
 @dataclass
@@ -32,11 +43,15 @@ class CycleMetrics:
     """Tracking error of one trajectory cycle.
 
     :param cycle: cycle index (0 is the first after the lead-in).
-    :param rms_joint_deg: RMS of ``q_d - q`` per joint (deg), true angles.
+    :param rms_joint_deg: RMS of ``q_d - q_enc`` per joint (deg), ``q_enc`` the encoder reading.
     :param rms_joint_deg_avg: mean of ``rms_joint_deg``.
-    :param rms_task_mm: RMS of ``x_d - x`` per axis (mm), true tool position.
+    :param rms_task_mm: RMS of ``x_d - fk(q_enc)`` per axis (mm).
     :param rms_task_mm_avg: mean of ``rms_task_mm``.
     :param num_rfs: the agent's receptive fields per output at the cycle's end, or None.
+    :param rms_joint_deg_link: RMS of ``q_d - q`` per joint (deg), ``q`` the true link angles.
+    :param rms_joint_deg_link_avg: mean of ``rms_joint_deg_link``.
+    :param rms_task_mm_link: RMS of ``x_d - x`` per axis (mm), ``x`` the true tool position.
+    :param rms_task_mm_link_avg: mean of ``rms_task_mm_link``.
     """
 
     cycle: int
@@ -45,6 +60,10 @@ class CycleMetrics:
     rms_task_mm: list[float]
     rms_task_mm_avg: float
     num_rfs: list[int] | None
+    rms_joint_deg_link: list[float]
+    rms_joint_deg_link_avg: float
+    rms_task_mm_link: list[float]
+    rms_task_mm_link_avg: float
 
 
 @dataclass
@@ -90,29 +109,32 @@ class RunResult:
 
 
 class _CycleScore:
-    """Running sums of squared errors of the current cycle."""
+    """Running sums of squared errors of the current cycle: rows joint and task errors from the
+    encoders, then joint and task errors of the true link state."""
 
     def __init__(self) -> None:
-        self.joint = np.zeros(3)
-        self.task = np.zeros(3)
+        self.sums = np.zeros((4, 3))
         self.n = 0
 
-    def add(self, e_joint: NDArray[np.float64], e_task: NDArray[np.float64]) -> None:
-        self.joint += e_joint**2
-        self.task += e_task**2
+    def add(self, errors: NDArray[np.float64]) -> None:
+        self.sums += errors**2
         self.n += 1
 
     def metrics(self, cycle: int, agent: Agent) -> CycleMetrics:
-        joint = np.rad2deg(np.sqrt(self.joint / self.n))
-        task = 1e3 * np.sqrt(self.task / self.n)
+        rms = np.sqrt(self.sums / self.n)
+        joint, task = np.rad2deg(rms[0::2]), 1e3 * rms[1::2]
         rfs = getattr(agent, "num_rfs", None)
         return CycleMetrics(
             cycle=cycle,
-            rms_joint_deg=joint.tolist(),
-            rms_joint_deg_avg=float(joint.mean()),
-            rms_task_mm=task.tolist(),
-            rms_task_mm_avg=float(task.mean()),
+            rms_joint_deg=joint[0].tolist(),
+            rms_joint_deg_avg=float(joint[0].mean()),
+            rms_task_mm=task[0].tolist(),
+            rms_task_mm_avg=float(task[0].mean()),
             num_rfs=None if rfs is None else [int(k) for k in rfs],
+            rms_joint_deg_link=joint[1].tolist(),
+            rms_joint_deg_link_avg=float(joint[1].mean()),
+            rms_task_mm_link=task[1].tolist(),
+            rms_task_mm_link_avg=float(task[1].mean()),
         )
 
 
@@ -247,6 +269,8 @@ def run_agent(
     trace = _empty_trace(n_steps) if record else None
     cycles: list[CycleMetrics] = []
     score = _CycleScore()
+    kinematics = ArmKinematics()
+    errors, x_enc = np.empty((4, 3)), np.empty(3)
     termination = None
     start = time.perf_counter()
     bar = tqdm(total=n_steps, disable=not progress, desc=f"{agent.name} on {env_id}", unit="step")
@@ -276,7 +300,11 @@ def run_agent(
                 if cycle in schedule:
                     base.set_payload(schedule[cycle])
             if 0 <= cycle < n_cycles:
-                score.add(q_d - info["q"], info["x_d"] - info["x"])
+                q_enc = np.asarray(obs[_Q_OBS], dtype=np.float64)  # the encoder reading
+                tool_position_into(q_enc, kinematics.geometry, x_enc)
+                errors[0], errors[1] = q_d - q_enc, info["x_d"] - x_enc
+                errors[2], errors[3] = q_d - info["q"], info["x_d"] - info["x"]
+                score.add(errors)
             if trace is not None:
                 _record(trace, i, info, q_d)
             if (i + 1) % _PROGRESS_CHUNK == 0:

@@ -8,9 +8,11 @@ CSV. Needs ``pyarrow`` and ``pandas`` (the ``scale`` extra).
 Columns: ``key, name, label, agent, env_id, seed, cycles, code_version``; the agent options as
 ``opt.<name>`` and the env kwargs as ``env.<name>`` (numbers, strings and bools as they are,
 anything else as JSON text), ``payload_schedule`` and ``babbling`` as JSON text, then per cycle
-``cycle``, ``joint_rms_deg_1..3``, ``joint_rms_deg_avg``, ``task_rms_mm_x/y/z``,
-``task_rms_mm_avg``, ``rfs_1..3`` (receptive fields, null for fixed controllers), and per run
-``wall_time_s`` and ``termination``.
+``cycle``, ``rms_joint_deg_1..3``, ``rms_joint_deg_avg``, ``rms_task_mm_x/y/z``,
+``rms_task_mm_avg`` (from the encoders, as the paper's tables), the same four with ``_link``
+after the metric's name (``rms_joint_deg_link_1``, ...: the simulator's true link state),
+``rfs_1..3`` (receptive fields, null for fixed controllers), and per run ``wall_time_s`` and
+``termination``.
 """
 
 from __future__ import annotations
@@ -29,13 +31,19 @@ if TYPE_CHECKING:
     from agents.experiments.sweep import RunRecord
 
 STORE_DIR = "store"
-METRICS = (
-    *(f"joint_rms_deg_{j}" for j in (1, 2, 3)),
-    "joint_rms_deg_avg",
-    *(f"task_rms_mm_{a}" for a in "xyz"),
-    "task_rms_mm_avg",
-    *(f"rfs_{j}" for j in (1, 2, 3)),
+#: Per-cycle metrics as in :class:`agents.experiments.runner.CycleMetrics`: ``(field, columns)``,
+#: a list field as one column per joint or axis, then its mean.
+_PER_CYCLE = (
+    ("rms_joint_deg", ("1", "2", "3")),
+    ("rms_task_mm", ("x", "y", "z")),
+    ("rms_joint_deg_link", ("1", "2", "3")),
+    ("rms_task_mm_link", ("x", "y", "z")),
 )
+METRICS = (
+    *(name for field, parts in _PER_CYCLE for name in (*(f"{field}_{p}" for p in parts),
+                                                       f"{field}_avg")),
+    *(f"rfs_{j}" for j in (1, 2, 3)),
+)  # fmt: skip
 
 
 def _scalar(value: Any) -> Any:
@@ -64,9 +72,8 @@ def rows(record: RunRecord) -> list[dict[str, Any]]:
     base.update({f"env.{k}": _scalar(v) for k, v in sorted(spec.env_kwargs.items())})
     out = []
     for c in run["cycles"]:
-        rfs = c["num_rfs"] or [None, None, None]
-        values = [*c["rms_joint_deg"], c["rms_joint_deg_avg"], *c["rms_task_mm"]]
-        values += [c["rms_task_mm_avg"], *rfs]
+        values = [v for field, _ in _PER_CYCLE for v in (*c[field], c[f"{field}_avg"])]
+        values += c["num_rfs"] or [None, None, None]
         row = {**base, "cycle": c["cycle"], **dict(zip(METRICS, values, strict=True))}
         row["wall_time_s"] = run["wall_time_s"]
         row["termination"] = run["termination"]

@@ -37,14 +37,14 @@ def final_errors(frame: pd.DataFrame, metric: str) -> pd.DataFrame:
 def plot_cycles(
     frame: pd.DataFrame,
     path: str | Path,
-    metric: str = "task_rms_mm_avg",
+    metric: str = "rms_task_mm_avg",
     group: Sequence[str] = ("label",),
 ) -> Path:
     """``metric`` per cycle, one line per group (mean over the group's runs, band: min-max).
 
     :param frame: the results store.
     :param path: the PNG to write.
-    :param metric: a metric column (e.g. ``joint_rms_deg_avg``).
+    :param metric: a metric column (e.g. ``rms_joint_deg_avg``).
     :param group: the columns whose values make a group.
     """
     _check_columns(frame, [metric, "cycle", *group])
@@ -64,7 +64,7 @@ def plot_cycles(
 
 
 def plot_heatmap(
-    frame: pd.DataFrame, path: str | Path, x: str, y: str, metric: str = "task_rms_mm_avg"
+    frame: pd.DataFrame, path: str | Path, x: str, y: str, metric: str = "rms_task_mm_avg"
 ) -> Path:
     """The final cycle's ``metric`` (mean over the runs of each cell) over grid axes ``x``, ``y``.
 

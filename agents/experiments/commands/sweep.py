@@ -56,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     plot = sub.add_parser("plot", help="error per cycle by group, or a final-error heatmap")
     plot.add_argument("folder", type=Path, help="a sweep folder")
     plot.add_argument("--kind", choices=("cycles", "heatmap"), default="cycles")
-    plot.add_argument("--metric", default="task_rms_mm_avg", help="a metric column")
+    plot.add_argument("--metric", default="rms_task_mm_avg", help="a metric column")
     plot.add_argument("--group", nargs="+", default=["label"], help="columns of a group")
     plot.add_argument("--x", help="heatmap: horizontal axis column (e.g. env.Tc)")
     plot.add_argument("--y", help="heatmap: vertical axis column (e.g. opt.init)")

@@ -15,11 +15,13 @@ from agents.experiments.sweep import RunRecord
 class Series:
     """Per-cycle metrics of one run label, stacked over seeds: arrays ``(seeds, cycles, ...)``.
 
-    :param joint: RMS joint error (deg), ``(S, C, 3)``.
-    :param task: RMS task-space error (mm), ``(S, C, 3)``.
+    :param joint: RMS joint error (deg) from the encoders, ``(S, C, 3)``.
+    :param task: RMS task-space error (mm) from the encoders, ``(S, C, 3)``.
     :param num_rfs: receptive fields per output at each cycle's end, or None.
     :param wall_time_s: run durations (s), ``(S,)``.
     :param terminations: the safety terminations of the runs that had one.
+    :param joint_link: RMS joint error (deg) of the true link angles, ``(S, C, 3)``.
+    :param task_link: RMS task-space error (mm) of the true tool position, ``(S, C, 3)``.
     """
 
     joint: NDArray[np.float64]
@@ -27,6 +29,8 @@ class Series:
     num_rfs: NDArray[np.float64] | None
     wall_time_s: NDArray[np.float64]
     terminations: list[str]
+    joint_link: NDArray[np.float64]
+    task_link: NDArray[np.float64]
 
     @property
     def joint_avg(self) -> NDArray[np.float64]:
@@ -49,14 +53,19 @@ def collect(records: list[RunRecord]) -> dict[str, Series]:
     for label, runs in grouped.items():
         runs.sort(key=lambda r: r.spec.seed)
         n = min(len(r.run["cycles"]) for r in runs)
-        joint = np.array([[c["rms_joint_deg"] for c in r.run["cycles"][:n]] for r in runs])
-        task = np.array([[c["rms_task_mm"] for c in r.run["cycles"][:n]] for r in runs])
+
+        def stack(field: str, runs: list[RunRecord] = runs, n: int = n) -> NDArray[np.float64]:
+            values = [[c[field] for c in r.run["cycles"][:n]] for r in runs]
+            return np.array(values, dtype=float).reshape(len(runs), n, 3)
+
         rfs = [[c["num_rfs"] for c in r.run["cycles"][:n]] for r in runs]
         series[label] = Series(
-            joint=joint.reshape(len(runs), n, 3),
-            task=task.reshape(len(runs), n, 3),
+            joint=stack("rms_joint_deg"),
+            task=stack("rms_task_mm"),
             num_rfs=None if n == 0 or rfs[0][0] is None else np.array(rfs, dtype=float),
             wall_time_s=np.array([r.run["wall_time_s"] for r in runs]),
             terminations=[r.run["termination"] for r in runs if r.run["termination"]],
+            joint_link=stack("rms_joint_deg_link"),
+            task_link=stack("rms_task_mm_link"),
         )
     return series

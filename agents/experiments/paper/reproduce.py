@@ -45,6 +45,7 @@ def _tables(
         "payload_claims": tables.claims_table(payload_checked),
         "comparison": tables.comparison_table(series, training),
         "paper_vs_run": tables.paper_vs_run(series),
+        "sensing": tables.sensing_table(series),
     }
     return out, checked + payload_checked
 

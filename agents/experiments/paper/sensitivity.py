@@ -80,8 +80,21 @@ VARIANTS: tuple[Variant, ...] = (
         "a prior RF counts as 200 pseudo-points (default 19)",
         prior_weight=200.0,
     ),
-    _lwpr("init-D-2", "init_D 2: wider new RFs (default 4)", init_D=2.0),
-    _lwpr("init-D-8", "init_D 8: narrower new RFs (default 4)", init_D=8.0),
+    _lwpr(
+        "previous-settings",
+        "init_D 4, w_gen 0.2, init_alpha 10: the settings before 0.2 (default: the reference "
+        "library's 25, 0.1, 50)",
+        init_D=4.0,
+        w_gen=0.2,
+        init_alpha=10.0,
+    ),
+    _lwpr("init-D-8", "init_D 8: wider new RFs (default 25)", init_D=8.0),
+    Variant(
+        "every-sample",
+        "learner",
+        "the model updated at every 1 ms sample (default 100 Hz, the paper's)",
+        lwpr_ff={"update_every": 1},
+    ),
     Variant(
         "no-lead-in-learning",
         "learner",

@@ -19,6 +19,7 @@ TABLE_NAMES = (
     "payload_claims",
     "comparison",
     "paper_vs_run",
+    "sensing",
 )
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
 TASK_NAMES = {"crs_gym/A460Figure8-v0": "figure-8", "crs_gym/A460Circle-v0": "circle"}
@@ -115,6 +116,14 @@ def summary_markdown(
         "### All controllers",
         "",
         tables["comparison"].markdown(),
+        "",
+        "### What the encoders measured and what the simulator knows (avg over all cycles)",
+        "",
+        "Every table above scores the encoder readings (motor side, before the harmonic drive), "
+        "as the paper's do; the true link angles and tool position, which no sensor of the arm "
+        "measures, beside them.",
+        "",
+        tables["sensing"].markdown(),
     ]
     return "\n".join(lines) + "\n"
 

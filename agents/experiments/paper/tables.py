@@ -190,33 +190,50 @@ def comparison_table(series: dict[str, Series], residual_training: dict[str, Any
     return Table(["controller", "joint RMS avg (deg)", "task RMS avg (mm)", "learning cost"], rows)
 
 
+def sensing_table(series: dict[str, Series]) -> Table:
+    """What the encoders measured (the scores of every other table, as the paper's) beside the
+    simulator's truth: avg joint (deg) and task (mm) error over all cycles, per run label."""
+    rows = []
+    for label, s in series.items():
+        rows.append(
+            [
+                label,
+                pm(s.joint.mean(axis=(1, 2)), 3),
+                pm(s.joint_link.mean(axis=(1, 2)), 3),
+                pm(s.task.mean(axis=(1, 2))),
+                pm(s.task_link.mean(axis=(1, 2))),
+            ]
+        )
+    header = ["run", "joint, encoders (deg)", "joint, true link (deg)", "task, encoders (mm)"]
+    return Table([*header, "task, true tool (mm)"], rows)
+
+
+#: Per-cycle CSV columns: encoder-side errors, then the true link-side ones, then RF counts.
 PER_CYCLE_HEADER = [
     "label",
     "seed_index",
     "cycle",
-    "joint1_deg",
-    "joint2_deg",
-    "joint3_deg",
-    "joint_avg_deg",
-    "x_mm",
-    "y_mm",
-    "z_mm",
-    "task_avg_mm",
+    *(f"{side}{name}" for side in ("", "link_") for name in (
+        "joint1_deg", "joint2_deg", "joint3_deg", "joint_avg_deg",
+        "x_mm", "y_mm", "z_mm", "task_avg_mm",
+    )),
     "rfs_1",
     "rfs_2",
     "rfs_3",
-]
+]  # fmt: skip
 
 
 def per_cycle_rows(series: dict[str, Series]) -> list[list[Any]]:
-    """Long-format rows (header first): label, seed index, cycle, joint errors, task errors,
-    RF counts."""
+    """Long-format rows (header first): label, seed index, cycle, joint and task errors from the
+    encoders, the same of the true link state, RF counts."""
     rows: list[list[Any]] = [PER_CYCLE_HEADER]
     for label, s in series.items():
         for i in range(s.joint.shape[0]):
             for c in range(s.joint.shape[1]):
                 rfs = [""] * 3 if s.num_rfs is None else [int(v) for v in s.num_rfs[i, c]]
-                joint = [*np.round(s.joint[i, c], 5), round(s.joint_avg[i, c], 5)]
-                task = [*np.round(s.task[i, c], 4), round(s.task_avg[i, c], 4)]
-                rows.append([label, i, c, *joint, *task, *rfs])
+                errors = []
+                for joint, task in ((s.joint, s.task), (s.joint_link, s.task_link)):
+                    errors += [*np.round(joint[i, c], 5), round(joint[i, c].mean(), 5)]
+                    errors += [*np.round(task[i, c], 4), round(task[i, c].mean(), 4)]
+                rows.append([label, i, c, *errors, *rfs])
     return rows
