@@ -1,7 +1,9 @@
 """The nominal model the controllers are given: wrong where identified models are wrong.
 
-Its rigid bodies come from ``agents/data/crs_a460_nominal.urdf`` (link-2 mass and CoM wrong with the
-true first moment, forearm +25 %, waist inertia -30 %; see the file's header). Its drives believe
+Its rigid bodies come from ``agents/data/crs_a460_nominal.urdf`` (see the file's header for the
+origin of every number): link 2 with the identified mass (1.384 kg, the true link is 4.91 kg)
+at the link's volumetric centroid, as the paper's authors corrected an identified centre of
+mass that lay outside the link (Sec. 5.2); forearm mass +25 %, waist inertia -30 %. Its drives believe
 half the true rotor inertia, Kt and Ke 10 % low and no friction: the errors a controller meets
 when it trusts data sheets and an imperfect identification (paper Sec. 5.2). Nothing here reads
 the plant's true parameters; the numbers are written out on purpose.

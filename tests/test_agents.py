@@ -3,6 +3,8 @@ Butterworth filter, bad options."""
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
+
 import numpy as np
 import pytest
 from scipy import signal
@@ -14,6 +16,7 @@ from agents.experiments.runner import build_agent, control_spec, run_agent
 from agents.ff import FFAgent
 from agents.filters import Butterworth
 from agents.model import RigidBodyModel
+from agents.nominal import NOMINAL_URDF
 from crs_gym import ENV_IDS
 from crs_gym.assets import TRUE_URDF
 from crs_gym.motor import A460_MOTOR
@@ -166,3 +169,17 @@ def test_butterworth_reset_to_steady_state_and_state_carries() -> None:
 def test_butterworth_rejects_odd_order() -> None:
     with pytest.raises(ValueError, match="order=3"):
         Butterworth(30.0, 1e-3, 3, order=3)
+
+
+def test_the_nominal_link_2_centre_of_mass_lies_inside_its_link() -> None:
+    """Sec. 5.2: the identified link-2 CoM lay outside the link and was replaced by the link's
+    volumetric centroid, the identified mass kept. Read from the URDF: the CoM is inside the
+    link's box (its visual geometry), at the box's centre, and the mass is the identified one."""
+    link = ET.parse(NOMINAL_URDF).getroot().find("link[@name='link2']")
+    assert link is not None
+    com = np.array(link.find("inertial/origin").get("xyz").split(), float)
+    box_centre = np.array(link.find("visual/origin").get("xyz").split(), float)
+    box_size = np.array(link.find("visual/geometry/box").get("size").split(), float)
+    assert np.all(np.abs(com - box_centre) <= box_size / 2)
+    np.testing.assert_allclose(com, box_centre, atol=1e-9)
+    assert float(link.find("inertial/mass").get("value")) == 1.384

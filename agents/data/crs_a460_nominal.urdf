@@ -3,9 +3,12 @@
   CRS A460, first three joints: the NOMINAL model that the controllers in `agents` are given.
   Kinematics are the true robot's (crs_a460.urdf). The inertial parameters are deliberately
   wrong, as identified parameters are on a real arm (the paper, Sec. 5.2):
-  * link 2: mass 1.384 kg with its CoM 0.33 m from J2, beyond the link's 0.3048 m length (as the
-    identification the paper cites found), with the true first moment 4.91 kg * 0.093 m = 0.4566 kg m
-    kept, so gravity on J2 from link 2 alone is right but its inertia is not;
+  * link 2: mass 1.384 kg, the identified (wrong) value, with its CoM at the link's volumetric
+    centroid, 0.1524 m from J2 (the middle of the 0.3048 m box below): the identification the paper
+    cites put this CoM at 0.33 m, outside the link, and the paper's authors replaced it by the
+    link's centroid (Sec. 5.2), keeping the identified mass. So the first moment is 0.2109 kg m
+    where the true link's is 4.91 kg * 0.093 m = 0.4566 kg m: gravity on J2 from link 2 is 54 %
+    low, as in a model corrected that way;
   * forearm (links 3-6): mass +25 % (3.43 -> 4.2875 kg), same CoM and rotational inertia;
   * waist link: Izz -30 % (0.0310 -> 0.0217 kg m^2).
   The motor's nominal parameters (half the rotor inertia, Kt and Ke 10 % low, no friction) are in
@@ -66,8 +69,8 @@
 
   <link name="link2">
     <inertial>
-      <!-- nominal: 1.384 kg at 0.33 m (first moment 0.4566 kg m, as the true link) -->
-      <origin xyz="0 0 0.33"/>
+      <!-- nominal: the identified 1.384 kg at the link's volumetric centroid (Sec. 5.2) -->
+      <origin xyz="0 0 0.1524"/>
       <mass value="1.384"/>
       <!-- [E] bar of length 0.3048 m, square section 0.08 m: I_perp = m (L^2 + w^2) / 12, I_axial = m w^2 / 6 -->
       <inertia ixx="0.0406" iyy="0.0406" izz="0.0052" ixy="0" ixz="0" iyz="0"/>
