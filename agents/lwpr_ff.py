@@ -26,7 +26,6 @@ Initialisations (option ``init``, paper Sec. 5.3):
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Any
@@ -42,6 +41,7 @@ from agents.lwpr import LWPR, LWPRParams
 from agents.model import RigidBodyModel
 from agents.nominal import nominal_model
 from agents.pd import KD_DEFAULT, KP_DEFAULT, Feedback
+from crs_gym.datafile import field_str, read_json
 
 Array = NDArray[np.float64]
 
@@ -278,7 +278,9 @@ class LWPRFFAgent(Agent):
         meta = Path(f"{self.model_path}.json")
         if not meta.exists():
             raise ValueError(f"{meta} is missing: save models with LWPRFFAgent.save")
-        return _choice("prior", json.loads(meta.read_text())["prior"], INITS[:4])
+        return _choice(
+            "prior", field_str(str(meta), read_json(meta, "model metadata"), "prior"), INITS[:4]
+        )
 
     # ------------------------------------------------------------------ control loop
     def reset(self, obs: Obs) -> None:

@@ -14,13 +14,13 @@ Table 1 by ``crs-gym calibrate``, with the PD gains chosen with it in its ``gain
 A plant is given as a preset name, a path to such a file, or a mapping ``{"base": "paper",
 "stiffness": 5e3, ...}`` (``base`` defaults to ``ideal``); a file may name a ``base`` too and
 then needs to list only what it changes. The ``gains`` entry is for the experiments
-(:mod:`agents.experiments`): the controllers never read a plant file.
+(:mod:`agents.experiments`): the controllers never read a plant file. Files are read by
+:func:`read_plant_file` within the bounds of :mod:`crs_gym.datafile`.
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 from collections.abc import Mapping
 from importlib import resources
@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from crs_gym.datafile import check_float, read_json
 from crs_gym.drivetrain import PARAMS
 
 #: The shipped presets.
@@ -50,16 +51,29 @@ def preset_path(name: str) -> Path:
     return Path(str(resources.files("crs_gym") / "data" / "plants" / f"{name}.json"))
 
 
-def _read(path: Path) -> dict[str, Any]:
-    try:
-        doc = json.loads(path.read_text())
-    except json.JSONDecodeError as err:
-        raise ValueError(f"plant file {str(path)!r} is not valid JSON: {err}") from err
+def read_plant_file(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """The whole document of a plant file, read within bounds
+    (:func:`crs_gym.datafile.read_json`), checked to be an object with ``parameters``.
+
+    :raises FileNotFoundError: when it does not exist.
+    :raises ValueError: naming the file and what is wrong.
+    """
+    doc = read_json(path, "plant file")
     if not isinstance(doc, dict) or not isinstance(doc.get("parameters"), dict):
         raise ValueError(f"plant file {str(path)!r} must hold an object with 'parameters'")
-    values = {}
+    return doc
+
+
+def _read(path: Path) -> dict[str, Any]:
+    where = f"plant file {str(path)!r}"
+    doc = read_plant_file(path)
+    values: dict[str, Any] = {}
     for key, entry in doc["parameters"].items():
-        values[key] = entry["value"] if isinstance(entry, dict) and "value" in entry else entry
+        value = entry.get("value", entry) if isinstance(entry, dict) else entry
+        items = value if isinstance(value, list) else [value]
+        for i, v in enumerate(items):
+            check_float(where, f"parameters.{key}[{i}]", v)  # a number, or a list of them
+        values[key] = value
     if "base" in doc:
         values["base"] = doc["base"]
     return values
@@ -119,7 +133,7 @@ def load_plant(
         label, given = "custom", dict(spec)
     elif isinstance(spec, os.PathLike) or (isinstance(spec, str) and spec.endswith(".json")):
         path = Path(spec)
-        if not path.is_file():
+        if not path.exists():
             raise FileNotFoundError(f"plant file {str(path)!r} does not exist")
         label, given = path.stem, _read(path)
     elif isinstance(spec, str):

@@ -168,7 +168,10 @@ def test_malformed_arrays_are_refused_naming_the_file(
         (lambda m: m.update(format_version=2), "format_version 2"),
         (lambda m: m.update(arrays="x"), "metadata entry 'arrays' is 'x'"),
         (lambda m: m.pop("reference_probe"), "malformed metadata"),
-        (lambda m: m["normalizer"].update(epsilon=0.0), "epsilon > 0"),
+        (
+            lambda m: m["normalizer"].update(epsilon=0.0),
+            r"'epsilon'=0.0 must be a finite number in \(0.0",
+        ),
     ],
     ids=["hidden", "activation", "version", "arrays", "probe", "epsilon"],
 )
@@ -184,7 +187,7 @@ def test_malformed_metadata_is_refused(tmp_path: Path, edit: object, message: st
 def test_metadata_that_is_not_json_is_refused(tmp_path: Path) -> None:
     folder = _copy("residual_ff", tmp_path)
     (folder / META_FILE).write_text("{not json")
-    with pytest.raises(ValueError, match=r"train\.json'?: not valid JSON"):
+    with pytest.raises(ValueError, match=r"train\.json' is not valid JSON"):
         load_policy(folder)
 
 

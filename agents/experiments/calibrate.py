@@ -15,7 +15,6 @@ change at the fitted point for the report.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -27,7 +26,7 @@ import numpy as np
 from agents import ControlSpec, make_agent
 from agents.experiments.backends import exit_with_parent
 from agents.experiments.runner import run_agent
-from crs_gym.presets import preset_path
+from crs_gym.presets import preset_path, read_plant_file
 
 ENV_ID = "crs_gym/A460Figure8-v0"
 #: The preset the fit starts from and leaves unfitted parameters at.
@@ -230,7 +229,7 @@ def calibrate(
 def preset_document(cal: Calibration) -> dict[str, Any]:
     """The fitted plant in the preset format, every number with its origin, and the PD gains
     chosen with it (``gains``: read by the experiments, never by the controllers)."""
-    doc = json.loads(preset_path(BASE_PRESET).read_text())
+    doc = read_plant_file(preset_path(BASE_PRESET))
     fitted = plant_of(cal.values)
     bounds = {b.name: b for b in cal.bounds}
     for key in ("joint_coulomb", "brush_drop", "load_loss"):

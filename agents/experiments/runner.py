@@ -21,6 +21,7 @@ from tqdm.auto import tqdm
 
 import crs_gym  # noqa: F401  (registers the envs)
 from agents.base import Agent, ControlSpec, make_agent
+from agents.experiments.env_ids import check_env_id
 from crs_gym.presets import DEFAULT_PRESET, plant_digest
 
 DEFAULT_ENV_ID = "crs_gym/A460Figure8-v0"
@@ -121,10 +122,11 @@ def make_env(
 ) -> gym.Env:
     """``gym.make(env_id, n_cycles=n_cycles, **env_kwargs)``.
 
-    :param env_id: registered env id.
+    :param env_id: registered env id (:func:`~agents.experiments.env_ids.check_env_id`).
     :param n_cycles: trajectory cycles per episode (``None``: endless).
     :param env_kwargs: further ``gym.make`` arguments; ``n_cycles`` among them is refused.
     """
+    check_env_id(env_id)
     kwargs = dict(env_kwargs or {})
     if "n_cycles" in kwargs:
         raise ValueError("give n_cycles as the run's argument, not in env_kwargs")

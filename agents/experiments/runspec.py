@@ -22,8 +22,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from agents.experiments.env_ids import check_env_id
 from agents.experiments.provenance import code_version
 from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, run_agent
+from agents.files import check_name
+from crs_gym.datafile import read_chunks
 
 #: Agent options whose value is a file or folder; the key holds its content hash instead.
 FILE_OPTIONS = ("path", "babble_data", "model_path")
@@ -31,6 +34,10 @@ FILE_OPTIONS = ("path", "babble_data", "model_path")
 BABBLING_OPTION = "babble_data"
 #: The PD gain options a babbling data set is collected with (:class:`BabblingSpec`).
 GAIN_NAMES = ("kp", "kd")
+#: The most files an input folder of a run (a residual policy) may hold, and the most bytes
+#: all of an input's files may hold, for :func:`content_hash`.
+MAX_INPUT_FILES = 64
+MAX_INPUT_BYTES = 1 << 30
 
 
 @dataclass(frozen=True)
@@ -44,7 +51,8 @@ class BabblingSpec:
     :param gains: the babbling PD's gains, ``kp`` and / or ``kd`` (one number or one per
         joint), the experiment's own so that babbling runs under the controller the runs use;
         empty: the PD defaults (those chosen with the ``paper`` preset).
-    :raises ValueError: for a gain name other than ``kp`` and ``kd``.
+    :raises ValueError: for a gain name other than ``kp`` and ``kd``, or an env id that is
+        not a registered ``crs_gym`` one.
     """
 
     n_points: int
@@ -54,6 +62,7 @@ class BabblingSpec:
     gains: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        check_env_id(self.env_id, "babbling env_id")
         unknown = sorted(set(self.gains) - set(GAIN_NAMES))
         if unknown:
             raise ValueError(f"babbling gains {unknown} unknown: give {list(GAIN_NAMES)}")
@@ -88,6 +97,8 @@ class RunSpec:
     :param babbling: babbling data the agent starts from (given as :data:`BABBLING_OPTION`).
     :param trace_cycles: cycles whose per-step trace is kept (for figures).
     :param trace_every: keep every ``trace_every``-th step of those cycles.
+    :raises ValueError: for a label or seed that cannot name the run's files
+        (:func:`agents.files.check_name`), or an env id that is not a registered ``crs_gym`` one.
     """
 
     label: str
@@ -101,6 +112,13 @@ class RunSpec:
     babbling: BabblingSpec | None = None
     trace_cycles: tuple[int, ...] = ()
     trace_every: int = 10
+
+    def __post_init__(self) -> None:
+        check_name(self.label, "run label")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
+            raise ValueError(f"run {self.label!r}: seed={self.seed!r} must be an int")
+        check_name(self.name, "run name")
+        check_env_id(self.env_id, f"run {self.label!r}: env_id")
 
     @property
     def name(self) -> str:
@@ -151,19 +169,40 @@ def digest(obj: Any) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def _input_files(p: Path) -> list[Path]:
+    """The regular files of the input folder ``p``, at most :data:`MAX_INPUT_FILES`."""
+    files = []
+    for f in p.rglob("*"):
+        if f.is_file():
+            files.append(f)
+            if len(files) > MAX_INPUT_FILES:
+                raise ValueError(
+                    f"{str(p)!r} (an input folder of a run) holds more than "
+                    f"{MAX_INPUT_FILES} files; give the policy or model folder itself"
+                )
+    return sorted(files)
+
+
 def content_hash(path: str | Path) -> str:
     """SHA-256 of a file, or of a folder's files (by relative path and content).
 
+    Only regular files are read (a folder's other entries are passed over), at most
+    :data:`MAX_INPUT_FILES` of a folder and :data:`MAX_INPUT_BYTES` in all.
+
     :raises FileNotFoundError: naming the path.
+    :raises ValueError: for a device, a FIFO, a folder of too many files or too many bytes.
     """
     p = Path(path)
     if not p.exists():
         raise FileNotFoundError(f"{str(p)!r} (an input file of a run) does not exist")
     h = hashlib.sha256()
-    files = sorted(f for f in p.rglob("*") if f.is_file()) if p.is_dir() else [p]
+    files = _input_files(p) if p.is_dir() else [p]
+    budget = MAX_INPUT_BYTES
     for f in files:
         h.update(f"{f.relative_to(p).as_posix() if p.is_dir() else ''}\0".encode())
-        h.update(f.read_bytes())
+        for data in read_chunks(f, "an input file of a run", budget):
+            budget -= len(data)
+            h.update(data)
     return h.hexdigest()
 
 

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from agents.experiments.provenance import code_version
-from agents.files import atomic_path, check_output_path
+from agents.files import atomic_path, check_output_path, path_in
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -78,7 +78,7 @@ def write_part(out: str | Path, record: RunRecord) -> Path:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    path = Path(out) / STORE_DIR / f"{record.spec.name}.parquet"
+    path = path_in(Path(out) / STORE_DIR, f"{record.spec.name}.parquet", "store part")
     table = pa.Table.from_pylist(rows(record))
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)

@@ -17,7 +17,6 @@ equals the key of the run asked for now; a record that cannot be read is named a
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from collections.abc import Sequence
@@ -31,6 +30,7 @@ from tqdm.auto import tqdm
 
 from agents.experiments import backends
 from agents.experiments.provenance import code_version
+from agents.experiments.run_record import RECORD_FORMAT, RECORD_VERSION, read_record
 from agents.experiments.runspec import (
     BABBLING_OPTION,
     BabblingSpec,
@@ -39,10 +39,7 @@ from agents.experiments.runspec import (
     execute,
     run_key,
 )
-from agents.files import atomic_path, atomic_write_json
-
-RECORD_FORMAT = "crs-gym run record"
-RECORD_VERSION = 1
+from agents.files import atomic_path, atomic_write_json, path_in
 
 
 @dataclass
@@ -108,13 +105,13 @@ def warm_up() -> None:
 
 
 def record_path(out: Path, spec: RunSpec) -> Path:
-    """``OUT/runs/<name>.json``."""
-    return out / "runs" / f"{spec.name}.json"
+    """``OUT/runs/<name>.json``, proven to lie in ``OUT/runs``."""
+    return path_in(out / "runs", f"{spec.name}.json", "run record")
 
 
 def babbling_path(out: Path, spec: BabblingSpec) -> Path:
-    """``OUT/babbling/seed<k>_<key>.npz``."""
-    return out / "babbling" / f"seed{spec.seed}_{spec.key()[:16]}.npz"
+    """``OUT/babbling/seed<k>_<key>.npz``, proven to lie in ``OUT/babbling``."""
+    return path_in(out / "babbling", f"seed{spec.seed}_{spec.key()[:16]}.npz", "babbling data")
 
 
 def save_record(out: Path, record: RunRecord, options: dict[str, Any]) -> Path:
@@ -146,21 +143,19 @@ def save_record(out: Path, record: RunRecord, options: dict[str, Any]) -> Path:
 
 def load_record(out: Path, spec: RunSpec, key: str) -> tuple[RunRecord | None, str | None]:
     """The saved record of ``spec`` if its key is ``key``; else ``(None, why)``, where ``why``
-    names the file when it could not be read (None when there is none or its key differs)."""
+    names the file when it could not be read (None when there is none or its key differs):
+    anything but a record :func:`~agents.experiments.run_record.read_record` accepts."""
     path = record_path(out, spec)
-    if not path.exists():
+    if not path.exists() and not path.is_symlink():
         return None, None
     try:
-        saved = json.loads(path.read_text())
-        if saved.get("format") != RECORD_FORMAT:
-            raise ValueError(f"format {saved.get('format')!r} is not {RECORD_FORMAT!r}")
+        saved = read_record(path)
         if saved["key"] != key:
             return None, None
         run, trace = saved["run"], None
-        if not isinstance(run["cycles"], list):
-            raise ValueError("its 'cycles' is not a list")
         if saved["trace"] is not None:
-            with np.load(path.parent / saved["trace"], allow_pickle=False) as data:
+            trace_path = path_in(path.parent, saved["trace"], "run trace")
+            with np.load(trace_path, allow_pickle=False) as data:
                 if str(data["__key__"]) != key:
                     raise ValueError(f"its trace {saved['trace']!r} belongs to another run")
                 trace = {k: data[k] for k in data.files if k != "__key__"}

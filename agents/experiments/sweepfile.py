@@ -23,18 +23,27 @@ and a ``[grid]`` whose every combination is crossed with each run and each seed:
 
 Grid axes are field names, dotted for one entry of ``options`` or ``env_kwargs``. A run's label
 is its ``label`` (default: the agent's name) followed by the grid values it takes, e.g.
-``lwpr-ff_init=rbd_Tc=4.0``. Errors name the field and what was expected.
+``lwpr-ff_init=rbd_Tc=4.0`` (a list value as its items joined by ``,``); it names the run's
+files, so it must obey :func:`agents.files.check_name`. A sweep asks for at most
+:data:`MAX_RUNS` runs (runs x grid points x seeds), checked before any is built. The file is
+read by :func:`crs_gym.datafile.read_toml` (a regular file, bounded in size and nesting, no
+``inf`` or ``nan``); ``env_id`` must be a registered ``crs_gym`` id. Errors name the field and
+what was expected.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from agents.experiments.env_ids import check_env_id
 from agents.experiments.runner import DEFAULT_ENV_ID
 from agents.experiments.runspec import GAIN_NAMES, BabblingSpec, RunSpec
+from agents.files import check_name
+from crs_gym.datafile import read_toml
 
 #: The fields of a run and their defaults.
 RUN_FIELDS: dict[str, Any] = {
@@ -50,26 +59,22 @@ RUN_FIELDS: dict[str, Any] = {
 }
 TOP_FIELDS = (*RUN_FIELDS, "grid", "runs")
 NESTED = ("options", "env_kwargs")
+#: The most runs one sweep may ask for (a sensitivity study runs about 120 on a cluster).
+MAX_RUNS = 10_000
+#: The largest sweep file read (bytes).
+MAX_FILE_BYTES = 1024 * 1024
 
 
 def read_sweep_file(path: str | Path) -> dict[str, Any]:
-    """The fields of a TOML sweep file.
+    """The fields of a TOML sweep file (:func:`crs_gym.datafile.read_toml`).
 
     :raises FileNotFoundError: when it does not exist.
-    :raises ValueError: for TOML it cannot parse (with the parser's line and column).
+    :raises ValueError: for anything but a regular file of at most :data:`MAX_FILE_BYTES`, for
+        TOML it cannot parse (with the parser's line and column), nesting too deep, an ``inf``
+        or ``nan``.
     """
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib  # type: ignore[no-redef]
-
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"sweep file {str(p)!r} does not exist")
-    try:
-        return tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"sweep file {str(p)!r} is not valid TOML: {err}") from err
+    fields: dict[str, Any] = read_toml(path, "sweep file", MAX_FILE_BYTES)
+    return fields
 
 
 def set_field(fields: dict[str, Any], name: str, value: Any) -> None:
@@ -100,13 +105,22 @@ def _mapping(where: str, name: str, value: Any) -> dict[str, Any]:
     return dict(value)
 
 
+def _n_seeds(where: str, value: Any) -> int:
+    """How many seeds ``value`` asks for, at most :data:`MAX_RUNS` (nothing is built)."""
+    n = len(value) if isinstance(value, list) else _int(where, "seeds", value, 1)
+    if n > MAX_RUNS:
+        raise ValueError(f"{where}: field 'seeds' asks for {n} seeds; at most {MAX_RUNS}")
+    return n
+
+
 def _seeds(where: str, value: Any) -> tuple[int, ...]:
+    _n_seeds(where, value)
     if isinstance(value, list):
         seeds = tuple(_int(where, "seeds", v, 0) for v in value)
         if not seeds or len(set(seeds)) != len(seeds):
             raise ValueError(f"{where}: field 'seeds'={value!r} must be distinct ints")
         return seeds
-    return tuple(range(_int(where, "seeds", value, 1)))
+    return tuple(range(value))
 
 
 def _schedule(where: str, value: Any) -> dict[int, float] | None:
@@ -130,9 +144,7 @@ def _run_specs(where: str, fields: Mapping[str, Any], suffix: str) -> list[RunSp
         raise ValueError(f"{where}: field 'agent'={agent!r} must be an agent name")
     options = _mapping(where, "options", fields["options"])
     env_kwargs = _mapping(where, "env_kwargs", fields["env_kwargs"])
-    env_id = fields["env_id"]
-    if not isinstance(env_id, str):
-        raise ValueError(f"{where}: field 'env_id'={env_id!r} must be an env id")
+    env_id = check_env_id(fields["env_id"], f"{where}: field 'env_id'")
     cycles = _int(where, "cycles", fields["cycles"], 1)
     schedule = _schedule(where, fields["payload_schedule"])
     babbling = fields["babbling"]
@@ -145,8 +157,8 @@ def _run_specs(where: str, fields: Mapping[str, Any], suffix: str) -> list[RunSp
         raise ValueError(f"{where}: init = 'mb' needs field 'babbling' = {{ n_points = N }}")
     babbling_gains = {k: options[k] for k in GAIN_NAMES if k in options}  # the run's own PD
     label = fields["label"] if fields["label"] is not None else agent
-    if not isinstance(label, str) or not label:
-        raise ValueError(f"{where}: field 'label'={label!r} must be a non-empty string")
+    check_name(label, f"{where}: field 'label'")
+    check_name(label + suffix, f"{where}: run label")
     return [
         RunSpec(
             label + suffix,
@@ -165,8 +177,19 @@ def _run_specs(where: str, fields: Mapping[str, Any], suffix: str) -> list[RunSp
     ]
 
 
-def _grid_points(grid: Mapping[str, Any]) -> list[tuple[dict[str, Any], str]]:
-    """Every combination of the grid's axes, with its label suffix."""
+def _suffix_value(value: Any) -> str:
+    """A grid value as it appears in a label: a list as its items joined by ``,``."""
+    if isinstance(value, list | tuple):
+        return ",".join(_suffix_value(v) for v in value)
+    return str(value)
+
+
+def _grid_points(grid: Mapping[str, Any], n_other: int) -> list[tuple[dict[str, Any], str]]:
+    """Every combination of the grid's axes, with its label suffix.
+
+    :param n_other: the runs each grid point is crossed with (runs x seeds); a grid whose
+        points times ``n_other`` exceed :data:`MAX_RUNS` is refused before it is built.
+    """
     axes = []
     for axis, values in grid.items():
         head = axis.partition(".")[0]
@@ -178,10 +201,17 @@ def _grid_points(grid: Mapping[str, Any]) -> list[tuple[dict[str, Any], str]]:
         if not isinstance(values, list) or not values:
             raise ValueError(f"grid: axis {axis!r}={values!r} must be a non-empty list of values")
         axes.append((axis, values))
+    n_points = math.prod(len(values) for _, values in axes)
+    if n_points * n_other > MAX_RUNS:
+        raise ValueError(
+            f"grid: {n_points} points x {n_other} runs and seeds make more than {MAX_RUNS} runs"
+        )
     points = []
     for combo in itertools.product(*(values for _, values in axes)):
         point = {axis: v for (axis, _), v in zip(axes, combo, strict=True)}
-        suffix = "".join(f"_{axis.rpartition('.')[2]}={v}" for axis, v in point.items())
+        suffix = "".join(
+            f"_{axis.rpartition('.')[2]}={_suffix_value(v)}" for axis, v in point.items()
+        )
         points.append((point, suffix))
     return points
 
@@ -199,11 +229,16 @@ def specs_from_fields(fields: Mapping[str, Any], source: str = "sweep") -> list[
     runs = fields.get("runs", [{}])
     if not isinstance(runs, list) or not runs:
         raise ValueError(f"{source}: field 'runs' must be a non-empty list of tables ([[runs]])")
-    points = _grid_points(_mapping(source, "grid", fields.get("grid", {})))
+    wheres = [f"{source}: runs[{i}]" if "runs" in fields else source for i in range(len(runs))]
+    tables = [_mapping(where, "runs", run) for where, run in zip(wheres, runs, strict=True)]
+    n_other = sum(
+        _n_seeds(where, run.get("seeds", base["seeds"]))
+        for where, run in zip(wheres, tables, strict=True)
+    )
+    points = _grid_points(_mapping(source, "grid", fields.get("grid", {})), n_other)
     specs: list[RunSpec] = []
-    for i, run in enumerate(runs):
-        where = f"{source}: runs[{i}]" if "runs" in fields else source
-        _check_keys(where, _mapping(where, "runs", run), tuple(RUN_FIELDS))
+    for where, run in zip(wheres, tables, strict=True):
+        _check_keys(where, run, tuple(RUN_FIELDS))
         merged = {**base, **run}
         for point, suffix in points:
             one = {k: _mapping(where, k, v) if k in NESTED else v for k, v in merged.items()}

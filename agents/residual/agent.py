@@ -17,10 +17,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from agents.base import Agent, ControlSpec, Obs, Volts, register_agent
 from agents.residual.env import FEATURE_SCALES, ResidualController
 from agents.residual.policy import META_FILE, SavedPolicy, load_policy
+from crs_gym.datafile import check_float, field_float, field_int, field_mapping, field_str
 from crs_gym.layout import OBS_SLICES
 
 #: The shipped policy: SAC residual over FF on the figure-8 (Tc = 8 s); see its train.json.
@@ -37,6 +39,8 @@ IGNORED_CONDITIONS = frozenset(
 RECORD_KEYS = frozenset({"env_id", "plant_sha256"})
 #: Tolerance (rad) of the reference check: the observation is float32.
 PROBE_ATOL = 1e-5
+#: The most 1 ms steps a recorded lead-in or cycle may last (about 2.8 hours).
+MAX_CLOCK_STEPS = 10_000_000
 
 
 class PolicyConditionsWarning(UserWarning):
@@ -58,6 +62,34 @@ def _differences(recorded: dict[str, Any], conditions: dict[str, Any]) -> list[s
         if not same:
             out.append(f"{key}: trained {trained!r}, now {value!r}")
     return out
+
+
+def _config(where: str, meta: dict[str, Any]) -> tuple[str, Any, int, bool]:
+    """The metadata's base, alpha, frame skip and reference-only flag, and a checked ``env``."""
+    cfg = field_mapping(where, meta, "config")
+    at = f"{where}: field 'config'"
+    reference_only = cfg.get("reference_only")
+    if not isinstance(reference_only, bool):
+        raise ValueError(f"{at}: field 'reference_only'={reference_only!r} must be a bool")
+    alpha = cfg.get("alpha")
+    items = alpha if isinstance(alpha, list) else [alpha]
+    for i, a in enumerate(items):
+        check_float(at, f"alpha[{i}]", a, 0.0, low_open=True)
+    field_mapping(f"{where}: field 'env'", field_mapping(where, meta, "env"), "kwargs")
+    base = field_str(at, cfg, "base")
+    return base, alpha, field_int(at, cfg, "frame_skip", 1, MAX_CLOCK_STEPS), reference_only
+
+
+def _probe(where: str, meta: dict[str, Any], n_joints: int) -> dict[int, NDArray[np.float64]]:
+    """The metadata's reference probe: step -> ``q_d`` (``n_joints`` finite angles)."""
+    probe = {}
+    at = f"{where}: field 'reference_probe'"
+    for k, q in field_mapping(where, meta, "reference_probe").items():
+        step = int(k) if k.isdigit() and len(k) <= 8 else -1
+        if step < 0 or not isinstance(q, list) or len(q) != n_joints:
+            raise ValueError(f"{at}: entry {k[:20]!r} must be a step >= 0: {n_joints} angles")
+        probe[step] = np.array([check_float(at, f"{k}[{i}]", v) for i, v in enumerate(q)])
+    return probe
 
 
 @register_agent
@@ -94,17 +126,15 @@ class ResidualAgent(Agent):
         self.conditions = None if conditions is None else dict(conditions)
         self.policy: SavedPolicy = load_policy(self.path)
         meta, where = self.policy.meta, str(self.path / META_FILE)
-        try:
-            clock, cfg = meta["clock"], meta["config"]
-            base, alpha, frame_skip = cfg["base"], cfg["alpha"], cfg["frame_skip"]
-            reference_only, recorded = bool(cfg["reference_only"]), meta["env"]
-            probe = meta["reference_probe"]
-            if not isinstance(recorded.get("kwargs"), dict):
-                raise ValueError(f"env entry {recorded!r} has no kwargs")
-            n_lead, n_cycle, dt = clock["n_lead"], clock["n_cycle"], float(clock["dt"])
-            self.probe = {int(k): np.asarray(q, np.float64) for k, q in probe.items()}
-        except (KeyError, TypeError, ValueError) as err:
-            raise ValueError(f"residual policy {where!r}: malformed metadata ({err!r})") from err
+        bad = f"residual policy {where!r}: malformed metadata"
+        base, alpha, frame_skip, reference_only = _config(bad, meta)
+        recorded = meta["env"]  # a mapping with kwargs: checked by _config
+        clock = field_mapping(bad, meta, "clock")
+        at = f"{bad}: field 'clock'"
+        n_lead = field_int(at, clock, "n_lead", 0, MAX_CLOCK_STEPS)
+        n_cycle = field_int(at, clock, "n_cycle", 1, MAX_CLOCK_STEPS)
+        dt = field_float(at, clock, "dt", 0.0, 1.0, low_open=True)
+        self.probe = _probe(bad, meta, spec.n_joints)
         if not np.isclose(dt, spec.dt):
             raise ValueError(
                 f"the policy in {where!r} was trained at dt={dt} s, "

@@ -18,14 +18,14 @@ The action is ``tanh(W_L h_{L-1} + b_L)`` with ``h_i = act(W_i h_{i-1} + b_i)`` 
 of a SAC actor (Haarnoja et al. 2018, the squashed Gaussian's mode) or a TD3 actor (Fujimoto et
 al. 2018), with the running-statistics normalisation stable-baselines3's ``VecNormalize``
 applies. Loading reads the arrays file once, checks its hash against the metadata and every
-array's shape against the architecture, and parses it without pickle; running a policy needs
-neither torch nor stable-baselines3.
+array's shape against the architecture, and parses it without pickle; the metadata is read
+within the bounds of :mod:`crs_gym.datafile`. Running a policy needs neither torch nor
+stable-baselines3.
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.files import atomic_write_bytes, atomic_write_json
+from crs_gym.datafile import field_float, read_json
 
 #: Metadata and arrays file names in a policy folder.
 META_FILE, ARRAYS_FILE = "train.json", "policy.safetensors"
@@ -47,6 +48,10 @@ ACTIVATIONS = {
 }
 #: Files of the former pickle-based format; their presence alone gets a pointer to the converter.
 LEGACY_FILES = ("model.zip", "vecnormalize.pkl")
+#: The normaliser's ``epsilon`` guards a division (stable-baselines3: 1e-8); one above this
+#: would change the actions, so it is refused, as is a ``clip_obs`` beyond its bound.
+MAX_EPSILON = 1e-3
+MAX_CLIP_OBS = 1e6
 
 
 def _fail(where: Path, what: str) -> ValueError:
@@ -192,10 +197,7 @@ def _read_meta(folder: Path) -> dict[str, Any]:
         if legacy:
             raise _legacy_error(folder)
         raise FileNotFoundError(f"residual policy {str(folder)!r} has no {META_FILE}")
-    try:
-        meta = json.loads(meta_path.read_text())
-    except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise _fail(meta_path, f"not valid JSON ({err})") from err
+    meta = read_json(meta_path, "residual policy")
     if not isinstance(meta, dict) or meta.get("format") != FORMAT_NAME:
         if legacy:
             raise _legacy_error(folder)
@@ -252,9 +254,9 @@ def _network(where: Path, meta: dict[str, Any], arrays: dict[str, NDArray[Any]])
             )
     if np.any(arrays["obs_var"] < 0):
         raise _fail(where, "obs_var has negative entries")
-    epsilon, clip_obs = norm.get("epsilon"), norm.get("clip_obs")
-    if not all(isinstance(v, float | int) and v > 0 for v in (epsilon, clip_obs)):
-        raise _fail(where, f"normalizer {norm!r} needs epsilon > 0 and clip_obs > 0")
+    at = f"residual policy {str(where)!r}: field 'normalizer'"
+    epsilon = field_float(at, norm, "epsilon", 0.0, MAX_EPSILON, low_open=True)
+    clip_obs = field_float(at, norm, "clip_obs", 0.0, MAX_CLIP_OBS, low_open=True)
     f64 = {k: v.astype(np.float64) for k, v in arrays.items()}
     n = len(sizes) - 1
     return PolicyNetwork(

@@ -9,7 +9,6 @@ reported with the reason.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,7 +20,8 @@ from agents.experiments.paper.claims import INITS
 from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, policy_conditions
 from agents.experiments.runspec import BabblingSpec, RunSpec
 from agents.residual.agent import POLICY_DIR
-from crs_gym.presets import DEFAULT_PRESET, PRESETS, load_plant, preset_path
+from crs_gym.datafile import check_float, read_json
+from crs_gym.presets import DEFAULT_PRESET, PRESETS, load_plant, preset_path, read_plant_file
 
 
 @dataclass(frozen=True)
@@ -102,10 +102,14 @@ def plant_gains(plant: str | dict[str, Any]) -> dict[str, Any] | None:
         path = Path(plant)
         if not plant.endswith(".json") or not path.is_file():
             return None
-    entry = json.loads(path.read_text()).get("gains")
-    if isinstance(entry, dict) and {"kp", "kd"} <= set(entry):
-        return {"kp": entry["kp"], "kd": entry["kd"]}
-    return None
+    entry = read_plant_file(path).get("gains")
+    if not (isinstance(entry, dict) and {"kp", "kd"} <= set(entry)):
+        return None
+    for name in ("kp", "kd"):
+        items = entry[name] if isinstance(entry[name], list) else [entry[name]]
+        for i, v in enumerate(items):
+            check_float(f"plant file {str(path)!r}", f"gains.{name}[{i}]", v, 0.0)
+    return {"kp": entry["kp"], "kd": entry["kd"]}
 
 
 @dataclass
@@ -122,7 +126,7 @@ class Residuals:
     def training(self) -> dict[str, Any]:
         """Each loaded policy's ``train.json`` (how it was trained), by run label."""
         return {
-            label: json.loads((path / "train.json").read_text())
+            label: read_json(path / "train.json", "residual policy metadata")
             for label, path in self.policies.items()
         }
 
