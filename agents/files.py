@@ -26,6 +26,7 @@ from typing import Any
 
 __all__ = [
     "NAME_CHARS",
+    "CorruptFileError",
     "atomic_path",
     "atomic_write_bytes",
     "atomic_write_json",
@@ -35,6 +36,15 @@ __all__ = [
     "path_in",
     "staged_dir",
 ]
+
+
+class CorruptFileError(ValueError):
+    """A file the project wrote earlier cannot be read back (damaged, truncated, replaced).
+
+    A ``ValueError`` for callers; the command line answers it with exit code 1, not 2, since
+    the user's input was not wrong.
+    """
+
 
 #: The characters of a name that becomes a path (:func:`check_name`): ASCII letters, digits and
 #: these.

@@ -78,9 +78,10 @@ def read_chunks(
         raise FileNotFoundError(f"{what} {str(p)!r} does not exist") from err
     except OSError as err:
         raise ValueError(f"{what} {str(p)!r} cannot be read: {err.strerror or err}") from err
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise ValueError(f"{what} {str(p)!r} is not a regular file")
     with os.fdopen(fd, "rb") as f:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise ValueError(f"{what} {str(p)!r} is not a regular file")
         left = max_bytes + 1
         while left > 0:
             try:

@@ -76,7 +76,10 @@ def test_evaluate_checks_its_paths_before_the_run(
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--env", "crs_gym/Nope-v0"], "unknown env id 'crs_gym/Nope-v0'"),
+        (
+            ["--env", "crs_gym/Nope-v0"],
+            "--env 'crs_gym/Nope-v0' is not a registered crs_gym env id",
+        ),
         (["--seed", "-3"], "--seed -3 must be >= 0"),
         (["--cycles", "0"], "--cycles 0 must be >= 1"),
     ],

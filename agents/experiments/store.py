@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from agents.experiments.provenance import code_version
-from agents.files import atomic_path, check_output_path, path_in
+from agents.files import CorruptFileError, atomic_path, check_output_path, path_in
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -90,8 +90,10 @@ def load_results(directory: str | Path) -> pd.DataFrame:
 
     :param directory: the sweep folder (holding ``store/``) or the ``store`` folder itself.
     :raises FileNotFoundError: when there is no part file.
+    :raises CorruptFileError: naming a part that cannot be read, and how to rebuild it.
     """
     import pandas as pd
+    from pyarrow import ArrowException
 
     folder = Path(directory)
     if (folder / STORE_DIR).is_dir():
@@ -99,7 +101,15 @@ def load_results(directory: str | Path) -> pd.DataFrame:
     parts = sorted(folder.glob("*.parquet"))
     if not parts:
         raise FileNotFoundError(f"no results store (*.parquet) in {str(folder)!r}")
-    frames = [pd.read_parquet(p) for p in parts]
+    frames = []
+    for p in parts:
+        try:
+            frames.append(pd.read_parquet(p))
+        except (ArrowException, OSError, ValueError) as err:
+            raise CorruptFileError(
+                f"store part {str(p)!r} cannot be read ({type(err).__name__}: {err}); delete it "
+                "and run the sweep again with --resume to rebuild it from its record"
+            ) from err
     return pd.concat(frames, ignore_index=True).sort_values(["name", "cycle"], ignore_index=True)
 
 

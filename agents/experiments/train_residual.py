@@ -47,6 +47,7 @@ from torch import nn
 from tqdm import tqdm
 
 import crs_gym  # noqa: F401  (registers the envs)
+from agents.experiments.env_ids import check_env_id
 from agents.files import check_output_path, staged_dir
 from agents.residual.agent import POLICY_DIR
 from agents.residual.env import ALPHA_DEFAULT, FEATURE_SCALES, FRAME_SKIP_DEFAULT, ResidualEnv
@@ -57,6 +58,7 @@ from agents.residual.policy import (
     PolicyNetwork,
     save_policy,
 )
+from crs_gym.datafile import field_list, field_mapping, read_json
 from crs_gym.presets import DEFAULT_PRESET, plant_digest
 
 ALGOS = ("sac", "td3")
@@ -140,6 +142,7 @@ class TrainConfig:
     n_envs: int = 1
 
     def __post_init__(self) -> None:
+        check_env_id(self.env_id, "env_id")
         algo_class(self.algo)
         ints = ("timesteps", "frame_skip", "n_cycles", "eval_freq", "eval_episodes", "n_envs")
         for name in ints:
@@ -150,6 +153,10 @@ class TrainConfig:
             raise ValueError(f"alpha={self.alpha!r} must be finite volts > 0")
         if not self.init_std > 0:
             raise ValueError(f"init_std={self.init_std!r} must be > 0")
+        if not self.net_arch or not all(
+            isinstance(n, int) and not isinstance(n, bool) and n >= 1 for n in self.net_arch
+        ):
+            raise ValueError(f"net_arch={list(self.net_arch)!r} must be layer sizes, ints >= 1")
 
     def inner_env(self) -> gym.Env:
         """The volts env the policy acts on (1 ms steps)."""
@@ -470,8 +477,13 @@ def convert_sb3_policy(
     missing = [n for n in (*LEGACY_FILES, META_FILE) if not (src / n).is_file()]
     if missing:
         raise FileNotFoundError(f"old residual policy {str(src)!r} has no {missing}")
-    old = json.loads((src / META_FILE).read_text())
-    config = TrainConfig(**{**old["config"], "net_arch": tuple(old["config"]["net_arch"])})
+    old = read_json(src / META_FILE, "old residual policy metadata")
+    where = f"old residual policy {str(src / META_FILE)!r}"
+    cfg = field_mapping(where, old, "config")
+    try:
+        config = TrainConfig(**{**cfg, "net_arch": tuple(field_list(where, cfg, "net_arch"))})
+    except TypeError as err:  # a field TrainConfig does not have
+        raise ValueError(f"{where}: field 'config': {err}") from err
     model = algo_class(config.algo).load(src / LEGACY_FILES[0], device="cpu")
     with open(src / LEGACY_FILES[1], "rb") as f:
         normalizer = pickle.load(f)  # trusted by the caller (trust_pickle=True)

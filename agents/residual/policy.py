@@ -254,7 +254,7 @@ def _network(where: Path, meta: dict[str, Any], arrays: dict[str, NDArray[Any]])
             )
     if np.any(arrays["obs_var"] < 0):
         raise _fail(where, "obs_var has negative entries")
-    at = f"residual policy {str(where)!r}: field 'normalizer'"
+    at = f"residual policy {str(where.with_name(META_FILE))!r}: field 'normalizer'"
     epsilon = field_float(at, norm, "epsilon", 0.0, MAX_EPSILON, low_open=True)
     clip_obs = field_float(at, norm, "clip_obs", 0.0, MAX_CLIP_OBS, low_open=True)
     f64 = {k: v.astype(np.float64) for k, v in arrays.items()}

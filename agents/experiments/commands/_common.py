@@ -2,7 +2,9 @@
 
 A user's mistake (a bad value, a missing file, a path that cannot be written) ends with one
 line ``crs-gym CMD: error: ...`` on stderr and exit code 2, the convention of ``argparse``;
-no traceback.
+no traceback. A failure of the system (a full disk, an I/O error: ``OSError``) or a file the
+project wrote that cannot be read back (:class:`agents.files.CorruptFileError`) ends the same
+way with exit code 1, saying what was kept.
 """
 
 from __future__ import annotations
@@ -14,9 +16,12 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from agents.experiments.backends import BACKENDS
+from agents.files import CorruptFileError
 
 #: Exceptions that mean "the user's input was wrong", answered with a message and rc 2.
 USER_ERRORS = (ValueError, TypeError, FileNotFoundError, NotADirectoryError, PermissionError)
+#: What the command line says was kept when a command stops early.
+KEPT = "files already written are complete"
 
 
 def make_parser(name: str, doc: str | None) -> argparse.ArgumentParser:
@@ -28,12 +33,18 @@ def make_parser(name: str, doc: str | None) -> argparse.ArgumentParser:
     )
 
 
+def _line(err: BaseException) -> str:
+    """The message of ``err`` on one line (a library's message may hold line breaks)."""
+    return " ".join(str(err).split())
+
+
 def run_command(
     parser: argparse.ArgumentParser,
     handler: Callable[[argparse.Namespace], int | None],
     argv: Sequence[str] | None,
 ) -> int:
-    """Parse ``argv`` and call ``handler``; a user error becomes one line on stderr and rc 2.
+    """Parse ``argv`` and call ``handler``; a user error becomes one line on stderr and rc 2,
+    an ``OSError`` or a :class:`~agents.files.CorruptFileError` one line and rc 1.
 
     :param parser: the subcommand's parser (``parser.error`` already exits with rc 2).
     :param handler: does the work with the parsed arguments; returns the exit code (None: 0).
@@ -42,11 +53,17 @@ def run_command(
     args = parser.parse_args(None if argv is None else list(argv))
     try:
         return handler(args) or 0
+    except CorruptFileError as err:
+        print(f"{parser.prog}: error: {_line(err)}", file=sys.stderr)
+        return 1
     except USER_ERRORS as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        print(f"{parser.prog}: error: {_line(err)}", file=sys.stderr)
         return 2
+    except OSError as err:  # ENOSPC, EIO, ...: not the user's input
+        print(f"{parser.prog}: error: {_line(err)}; {KEPT}, nothing half-written", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
-        print(f"{parser.prog}: interrupted; files already written are complete", file=sys.stderr)
+        print(f"{parser.prog}: interrupted; {KEPT}", file=sys.stderr)
         return 130
 
 

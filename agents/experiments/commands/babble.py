@@ -15,6 +15,7 @@ from pathlib import Path
 
 from agents.experiments.babbling import collect_babbling
 from agents.experiments.commands._common import make_parser, run_command
+from agents.experiments.env_ids import check_env_id
 from agents.experiments.runner import DEFAULT_ENV_ID, parse_options
 from agents.files import check_output_path
 
@@ -42,6 +43,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _babble(args: argparse.Namespace) -> int:
+    check_env_id(args.env, "--env")
     check_output_path(args.out)
     gains = {name: value for name, value in (("kp", args.kp), ("kd", args.kd)) if value}
     for name, value in gains.items():

@@ -57,6 +57,7 @@ def _env(argv: Sequence[str]) -> int:
 
 def _agents(argv: Sequence[str]) -> int:
     from agents.experiments.benchmark import benchmark_agents
+    from agents.experiments.env_ids import check_env_id
     from agents.experiments.runner import DEFAULT_ENV_ID
 
     p = make_parser("benchmark agents", "per-step time of each agent beside the env")
@@ -65,6 +66,7 @@ def _agents(argv: Sequence[str]) -> int:
     p.add_argument("--out", type=Path, default=Path("results/bench_agents.json"))
 
     def run(args: argparse.Namespace) -> int:
+        check_env_id(args.env, "--env")
         if args.cycles < 1:
             raise ValueError(f"--cycles {args.cycles} must be >= 1")
         check_output_path(args.out)

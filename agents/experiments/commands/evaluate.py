@@ -16,9 +16,8 @@ import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
-import gymnasium as gym
-
 from agents.experiments.commands._common import make_parser, run_command
+from agents.experiments.env_ids import check_env_id
 from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, parse_options, run_agent
 from agents.files import atomic_write_text, check_output_path
 
@@ -39,9 +38,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    if args.env not in gym.registry:
-        known = sorted(k for k in gym.registry if k.startswith("crs_gym/"))
-        raise ValueError(f"unknown env id {args.env!r}; the crs_gym ids are {known}")
+    check_env_id(args.env, "--env")
     if args.seed < 0:
         raise ValueError(f"--seed {args.seed} must be >= 0")
     if args.cycles < 1:

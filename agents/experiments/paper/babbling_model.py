@@ -19,7 +19,6 @@ and, for comparison, the same counts for LWPR-FF (RBD) after its first cycle.
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -31,6 +30,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.experiments.backends import Executor
+from agents.experiments.env_ids import check_env_id
+from agents.experiments.run_record import read_record
 from agents.experiments.runner import build_agent, run_agent
 from agents.lwpr import LWPR
 
@@ -58,7 +59,7 @@ def active_fields(model: LWPR, X: NDArray[np.float64]) -> NDArray[np.int64]:
 
 def figure8_queries(env_id: str, env_kwargs: dict[str, Any]) -> NDArray[np.float64]:
     """The desired ``(q, q̇, q̈)`` of one cycle, every :data:`QUERY_EVERY` samples."""
-    env = gym.make(env_id, **env_kwargs)
+    env = gym.make(check_env_id(env_id), **env_kwargs)
     try:
         cycle = env.unwrapped.reference.cycle[::QUERY_EVERY]
     finally:
@@ -100,23 +101,21 @@ def recorded_runs(out: Path) -> list[RecordedRun]:
 
     :raises FileNotFoundError: when ``out`` has no MB record, or a record's babbling file is
         missing.
-    :raises ValueError: for a record without the fields a run description has.
+    :raises ValueError: for a record without the fields a run description has
+        (:func:`~agents.experiments.run_record.read_record`), an env id among them.
     """
     runs = []
     for path in sorted((out / "runs").glob("lwpr-*_seed*.json")):
         match = _RECORD.fullmatch(path.name)
         if match is None:
             continue
-        try:
-            record = json.loads(path.read_text())
-            description = record["description"]
-            options = dict(description["options"])
-            env_id, env_kwargs = description["env_id"], dict(description["env_kwargs"])
-            cycles = int(description["cycles"])
-        except (KeyError, TypeError, ValueError) as err:
-            raise ValueError(f"{str(path)!r} is not a run record: {err!r}") from err
+        record = read_record(path)  # env id, options, cycles checked
+        description = record["description"]
+        options = dict(description["options"])
+        env_id, env_kwargs = description["env_id"], dict(description["env_kwargs"])
+        cycles = description["cycles"]
         if match.group(1) == "mb":  # the file the run trained on, in this folder
-            recorded = str(record.get("options", {}).get("babble_data", ""))
+            recorded = str(record["options"].get("babble_data", ""))
             named = out / "babbling" / Path(recorded).name
             if not named.is_file():
                 raise FileNotFoundError(f"{str(path)!r} trained on babbling data {recorded!r}, "
