@@ -146,7 +146,9 @@ def _parse_int(text: str) -> int:
     return int(text)
 
 
-def _parse(text: str, where: str, fmt: str, parse: Any) -> Any:
+def _parse(path: str | os.PathLike[str], what: str, max_bytes: int, fmt: str, parse: Any) -> Any:
+    where = f"{what} {str(path)!r}"
+    text = _text(Path(path), what, max_bytes)
     try:
         value = parse(text)
     except RecursionError as err:
@@ -155,6 +157,10 @@ def _parse(text: str, where: str, fmt: str, parse: Any) -> Any:
         raise ValueError(f"{where} is not valid {fmt}: {err}") from err
     _check_tree(value, where)
     return value
+
+
+def _json_loads(text: str) -> Any:
+    return json.loads(text, parse_constant=_refuse_constant, parse_int=_parse_int)
 
 
 def read_json(path: str | os.PathLike[str], what: str, max_bytes: int = MAX_BYTES) -> Any:
@@ -166,28 +172,12 @@ def read_json(path: str | os.PathLike[str], what: str, max_bytes: int = MAX_BYTE
     :raises FileNotFoundError: when ``path`` does not exist.
     :raises ValueError: naming the file and what is wrong.
     """
-    where = f"{what} {str(path)!r}"
-    text = _text(Path(path), what, max_bytes)
-    return _parse(
-        text,
-        where,
-        "JSON",
-        lambda t: json.loads(t, parse_constant=_refuse_constant, parse_int=_parse_int),
-    )
+    return _parse(path, what, max_bytes, "JSON", _json_loads)
 
 
 def read_toml(path: str | os.PathLike[str], what: str, max_bytes: int = MAX_BYTES) -> Any:
-    """Parse the TOML file ``path`` within the bounds of this module.
-
-    :param path: the file.
-    :param what: what the file is, for messages (e.g. ``"sweep file"``).
-    :param max_bytes: the largest size accepted.
-    :raises FileNotFoundError: when ``path`` does not exist.
-    :raises ValueError: naming the file and what is wrong.
-    """
-    where = f"{what} {str(path)!r}"
-    text = _text(Path(path), what, max_bytes)
-    return _parse(text, where, "TOML", tomllib.loads)
+    """Parse the TOML file ``path`` within the bounds of this module (as :func:`read_json`)."""
+    return _parse(path, what, max_bytes, "TOML", tomllib.loads)
 
 
 def _field(where: str, doc: Mapping[str, Any], name: str, expected: str) -> Any:

@@ -30,7 +30,7 @@ def test_a_folder_without_mb_records_is_named(tmp_path) -> None:
     with pytest.raises(FileNotFoundError, match="no MB run records"):
         bm.recorded_runs(tmp_path)
     (tmp_path / "runs" / "lwpr-mb_seed0.json").write_text('{"description": {}}')
-    with pytest.raises(ValueError, match="is not a run record"):
+    with pytest.raises(ValueError, match="field 'format' is not"):
         bm.recorded_runs(tmp_path)
 
 

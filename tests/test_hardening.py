@@ -1,4 +1,4 @@
-"""Crafted names, env ids and data files (issue 22, part A): each reproducer is refused with
+"""Crafted names, env ids and data files: each reproducer is refused with
 one ``ValueError`` (one line and exit code 2 on the command line), a system failure is one line
 and exit code 1, and nothing is written outside its folder or imported from a data file."""
 

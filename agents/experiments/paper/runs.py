@@ -21,7 +21,7 @@ from agents.experiments.runner import DEFAULT_ENV_ID, build_agent, policy_condit
 from agents.experiments.runspec import BabblingSpec, RunSpec
 from agents.residual.agent import POLICY_DIR
 from crs_gym.datafile import check_float, read_json
-from crs_gym.presets import DEFAULT_PRESET, PRESETS, load_plant, preset_path, read_plant_file
+from crs_gym.presets import DEFAULT_PRESET, PRESETS, load_plant, preset_path
 
 
 @dataclass(frozen=True)
@@ -102,7 +102,8 @@ def plant_gains(plant: str | dict[str, Any]) -> dict[str, Any] | None:
         path = Path(plant)
         if not plant.endswith(".json") or not path.is_file():
             return None
-    entry = read_plant_file(path).get("gains")
+    doc = read_json(path, "plant file")
+    entry = doc.get("gains") if isinstance(doc, dict) else None
     if not (isinstance(entry, dict) and {"kp", "kd"} <= set(entry)):
         return None
     for name in ("kp", "kd"):
