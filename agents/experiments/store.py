@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from agents.experiments.provenance import code_version
-from agents.files import atomic_path, check_output_path
+from agents.files import CorruptFileError, atomic_path, check_output_path, path_in
 from agents.optional import require
 
 if TYPE_CHECKING:
@@ -86,7 +86,7 @@ def write_part(out: str | Path, record: RunRecord) -> Path:
     pa = require("pyarrow", "the results store")
     pq = require("pyarrow.parquet", "the results store")
 
-    path = Path(out) / STORE_DIR / f"{record.spec.name}.parquet"
+    path = path_in(Path(out) / STORE_DIR, f"{record.spec.name}.parquet", "store part")
     table = pa.Table.from_pylist(rows(record))
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
@@ -98,8 +98,10 @@ def load_results(directory: str | Path) -> pd.DataFrame:
 
     :param directory: the sweep folder (holding ``store/``) or the ``store`` folder itself.
     :raises FileNotFoundError: when there is no part file.
+    :raises CorruptFileError: naming a part that cannot be read, and how to rebuild it.
     """
     pd = require("pandas", "reading the results store")
+    ArrowException = require("pyarrow", "reading the results store").ArrowException
 
     folder = Path(directory)
     if (folder / STORE_DIR).is_dir():
@@ -107,7 +109,15 @@ def load_results(directory: str | Path) -> pd.DataFrame:
     parts = sorted(folder.glob("*.parquet"))
     if not parts:
         raise FileNotFoundError(f"no results store (*.parquet) in {str(folder)!r}")
-    frames = [pd.read_parquet(p) for p in parts]
+    frames = []
+    for p in parts:
+        try:
+            frames.append(pd.read_parquet(p))
+        except (ArrowException, OSError, ValueError) as err:
+            raise CorruptFileError(
+                f"store part {str(p)!r} cannot be read ({type(err).__name__}: {err}); delete it "
+                "and run the sweep again with --resume to rebuild it from its record"
+            ) from err
     return pd.concat(frames, ignore_index=True).sort_values(["name", "cycle"], ignore_index=True)
 
 
