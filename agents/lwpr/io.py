@@ -33,6 +33,7 @@ import tempfile
 import zipfile
 import zlib
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -51,11 +52,17 @@ _SMALL = ("format", "version", "shape", "layout")
 
 def write(path: str | os.PathLike[str], arrays: dict[str, np.ndarray], params_json: str) -> None:
     """Write a model file at exactly ``path``, atomically (temporary name, then rename)."""
-    payload = dict(arrays)
+    payload: dict[str, Any] = dict(arrays)
     payload["format"] = np.array(FORMAT_NAME)
     payload["version"] = np.array(FORMAT_VERSION)
     payload["params"] = np.array(params_json)
     payload["layout"] = np.array(json.dumps([list(f) for f in FIELDS]))
+    savez_atomic(path, payload)
+
+
+def savez_atomic(path: str | os.PathLike[str], payload: dict[str, Any]) -> None:
+    """``np.savez_compressed`` of ``payload`` at exactly ``path``, atomically: written to a
+    temporary name in the same folder, flushed to disk, then renamed into place."""
     dest = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
     try:
