@@ -30,6 +30,13 @@ PRM_LAMBDA = 2  # forgetting, the factor on B per row
 PRM_NOISE2 = 3  # noise_std^2
 N_PRM = 4
 
+#: numba's fastmath flags of every kernel: LLVM may reassociate sums (and so vectorise the dot
+#: products and the back substitution, which are otherwise latency-bound chains) and fuse
+#: multiply-adds. The no-NaN / no-inf assumptions are not made, so non-finite values behave as
+#: usual. Results are fixed for a given build and machine (one update and a batch run the same
+#: code: :func:`update_rows`), not across machines; measured on the 9 -> 3 benchmark at
+#: D = 200 (``python -m agents.issgpr.bench``, both cores busy), update median 1.21 -> 0.72 ms
+#: before the rotations carried ``Z``.
 _FAST = {"reassoc", "contract"}
 
 
