@@ -1,8 +1,7 @@
 """Update and prediction time of I-SSGPR on a 9 -> 3 stream (``python -m agents.issgpr.bench``).
 
-The stream is a smooth 9-input, 3-output map with the structure of inverse dynamics
-(:func:`agents.lwpr.bench.maps.smooth_map` is not used: the library stays independent of the
-LWPR benchmarks) — sums of sines and products of inputs, plus noise. The model first learns
+The stream is a smooth 9-input, 3-output map (sums of sines and products of inputs, like the
+terms of an arm's inverse dynamics) plus noise. The model first learns
 ``--warm`` points (so the timings are of a model in use); then the stream is timed in
 interleaved chunks: ``--chunk`` updates, one at a time, then ``--chunk`` predictions, then
 ``--chunk`` predictions with variance, and again, so that a change of machine load touches

@@ -1,7 +1,7 @@
 """Hyperparameters of I-SSGPR by maximising the marginal likelihood on a batch.
 
 For the sparse-spectrum model of :class:`agents.issgpr.ISSGPR` (Lázaro-Gredilla et al.,
-JMLR 11, 2010, eq. 8; Gijsberts & Metta 2013, Section 4) with features ``Phi`` ``(n, F)``,
+JMLR 11, 2010; Gijsberts & Metta 2013) with features ``Phi`` ``(n, F)``,
 ``F = 2D``, and ``A = Phi^T Phi + noise^2 I``, the negative log marginal likelihood of the
 ``m`` outputs (sharing the hyperparameters) is, by the matrix inversion and determinant lemmas,
 
@@ -114,7 +114,10 @@ def fit_hyperparameters(
     ISSGPRParams.make(n_in, n_features=n_features, lengthscales=1.0, signal_std=1.0,
                       noise_std=1.0, seed=seed)  # fmt: skip
     if mean is not None:
-        Y = Y - np.array([np.asarray(mean(x), dtype=np.float64) for x in X])
+        M = np.array([np.asarray(mean(x.copy()), dtype=np.float64) for x in X])
+        if M.shape != Y.shape:
+            raise ValueError(f"mean(X) has shape {M.shape}, expected {Y.shape}")
+        Y = Y - M
         if not np.all(np.isfinite(Y)):
             raise ValueError("Y - mean(X) must be finite")
     if X.shape[0] > max_points:

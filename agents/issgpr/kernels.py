@@ -62,8 +62,8 @@ def chol_update(R, Z, V, r, s):
     ``R'^T R' = s^2 R^T R + phi phi^T`` and ``R'^T z'_c = s^2 R^T z_c + phi y_c``: the row
     ``[phi^T, y^T]`` is appended below ``[s R, s Z^T]`` and rotated back to triangular form by
     one rotation per row ``k`` (of ``(s R_kk, phi_k)`` onto ``(h, 0)``), applied to the rest of
-    row ``k`` and to ``Z``'s column ``k`` alike (LINPACK ``dchud``, Dongarra et al. 1979,
-    ch. 10, which carries the right-hand sides the same way). The diagonal stays positive;
+    row ``k`` and to ``Z``'s column ``k`` alike (``dchud`` of LINPACK, Dongarra et al. 1979,
+    which carries right-hand sides the same way). The diagonal stays positive;
     ``O(F^2 + F m)``; ``s = 1`` is exact. ``m = 0`` updates ``R`` alone.
     """
     F = R.shape[0]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import copy as _copy
 import math
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Literal, overload
 
 import numpy as np
@@ -44,11 +44,12 @@ class ISSGPR:
 
         ``W = A^-1 Phi^T Y``,  ``A = Phi^T Phi + noise_std^2 I``
 
-    (Gijsberts & Metta eq. 9), the prediction is ``phi(x)^T W`` and its variance, for a noisy
-    observation, ``noise_std^2 (1 + phi(x)^T A^-1 phi(x))`` (eq. 10), the same for every
+    (the posterior mean), the prediction is ``phi(x)^T W`` and its variance, for a noisy
+    observation, ``noise_std^2 (1 + phi(x)^T A^-1 phi(x))``, the same for every
     output. An update keeps the upper-triangular ``R`` with ``R^T R = A`` by a rank-1
-    Cholesky update (LINPACK ``dchud``) and ``B = Phi^T Y``, then solves ``W = R^-1 R^-T B``:
-    ``O(D^2)`` per update whatever the number of points seen (Gijsberts & Metta, Algorithm 1).
+    Cholesky update (LINPACK ``dchud``) and ``B = Phi^T Y`` (half-solved, as ``R^-T B``), then
+    solves ``W = R^-1 R^-T B``: ``O(D^2)`` per update whatever the number of points seen, as in
+    Gijsberts & Metta's algorithm.
 
     **Forgetting.** With ``forgetting = lambda < 1`` each update first discounts the whole of
     both statistics: ``A <- lambda A + phi phi^T``, ``B <- lambda B + phi y^T``, so after
@@ -92,7 +93,7 @@ class ISSGPR:
         n_out: int,
         *,
         n_features: int,
-        lengthscales: float | Any,
+        lengthscales: float | Sequence[float] | np.ndarray,
         signal_std: float,
         noise_std: float,
         seed: int = 0,

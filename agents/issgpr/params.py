@@ -1,6 +1,6 @@
 """Hyperparameters of an I-SSGPR model, their checks, and the random frequencies they imply.
 
-The model (Gijsberts & Metta, Neural Networks 41, 2013, Section 3) approximates a Gaussian
+The model (Gijsberts & Metta, Neural Networks 41, 2013) approximates a Gaussian
 process with the squared-exponential kernel
 ``k(x, x') = signal_std^2 exp(-0.5 sum_j ((x_j - x'_j) / lengthscales_j)^2)`` by ``D``
 random Fourier frequencies (Rahimi & Recht 2007; Lázaro-Gredilla et al. 2010, sparse spectrum

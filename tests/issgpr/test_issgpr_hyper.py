@@ -80,6 +80,7 @@ def test_fit_subsamples_and_fits_the_residual_of_a_mean() -> None:
         (np.full((5, 2), np.nan), np.zeros((5, 1)), {}, "finite"),
         (np.zeros((5, 2)), np.zeros((5, 1)), {"max_points": 1}, "max_points=1"),
         (np.zeros((5, 2)), np.zeros((5, 1)), {"n_features": 0}, "n_features=0"),
+        (np.zeros((5, 2)), np.zeros((5, 1)), {"mean": lambda x: np.zeros(2)}, r"mean\(X\)"),
     ],
 )
 def test_fit_refuses_bad_input(X: np.ndarray, Y: np.ndarray, extra: dict, match: str) -> None:
