@@ -15,38 +15,39 @@ A file is a zip archive of ``.npy`` members:
 ``rf_<d>``      ``(K_d, stride)`` packed RF rows of output ``d``
 ============== ================================================================
 
-:func:`read` trusts nothing in a file: members are read with ``allow_pickle=False``; a member
-whose size in the zip directory exceeds what the header members (``shape``, ``counts``)
-imply is refused before it is decompressed, and reading stops at that size whatever the
-directory claims; every dtype, shape, count and index is checked against the model's
+:func:`read` trusts nothing in a file: members are read by the bounded reader
+:class:`agents.npz.NpzArchive` (regular files only, no pickle, each ``.npy`` header parsed
+strictly and its dtype and shape checked against what the header members ``shape`` and
+``counts`` imply before anything is allocated or decompressed, reading stopped at that size
+whatever the zip directory claims); every count and index is checked against the model's
 dimensions and every number for finiteness (:mod:`agents.lwpr.validate`). Whatever is wrong
 is reported as one ``ValueError`` naming the file and the member. :func:`write` writes to a
-temporary name in the destination folder and renames it into place.
+temporary name in the destination folder (mode 0644 less the umask, as ``open`` gives) and
+renames it into place.
 """
 
 from __future__ import annotations
 
-import io as _io
 import json
 import os
 import tempfile
-import zipfile
-import zlib
 from pathlib import Path
 
 import numpy as np
 
-from agents.lwpr.layout import FIELDS
+from agents.lwpr.layout import FIELDS, offsets
+from agents.npz import ArraySpec, NpzArchive
 
 FORMAT_NAME = "crs-gym-lwpr"
 FORMAT_VERSION = 1
 
 #: Largest input and output dimension a file may declare.
 MAX_DIM = 4096
-#: Bytes allowed for the ``.npy`` header of a member on top of its data.
-_NPY_HEADER = 4096
 #: Members checked before the dimensions are known.
 _SMALL = ("format", "version", "shape", "layout")
+#: Most bytes a model file may hold: MAX_DIM outputs of 10**5 RFs of a 64-input row are far
+#: beyond any model this library learns in memory.
+MAX_BYTES = 2**33
 
 
 def write(path: str | os.PathLike[str], arrays: dict[str, np.ndarray], params_json: str) -> None:
@@ -59,6 +60,10 @@ def write(path: str | os.PathLike[str], arrays: dict[str, np.ndarray], params_js
     dest = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
     try:
+        # mkstemp makes the file private (0600); give it the mode a plain open() would
+        umask = os.umask(0o022)  # read by setting it, so set it straight back
+        os.umask(umask)
+        os.fchmod(fd, 0o666 & ~umask)
         with os.fdopen(fd, "wb") as fh:
             np.savez_compressed(fh, **payload)
             fh.flush()
@@ -69,77 +74,12 @@ def write(path: str | os.PathLike[str], arrays: dict[str, np.ndarray], params_js
         raise
 
 
-class _Archive:
-    """Bounded access to the members of one zip archive."""
-
-    def __init__(self, path: str | os.PathLike[str]) -> None:
-        self.name = os.fspath(path)
-        try:
-            self._zip = zipfile.ZipFile(path)
-            self._info = {i.filename: i for i in self._zip.infolist()}
-        except (
-            zipfile.BadZipFile,
-            zipfile.LargeZipFile,
-            OSError,
-            ValueError,
-            EOFError,
-            NotImplementedError,
-        ) as err:
-            raise ValueError(f"{self.name!r} is not a readable model file ({err})") from None
-
-    def close(self) -> None:
-        self._zip.close()
-
-    def error(self, member: str, what: str) -> ValueError:
-        return ValueError(f"{self.name!r}: {member!r} {what}")
-
-    def members(self) -> set[str]:
-        return {n.removesuffix(".npy") for n in self._info}
-
-    def array(self, member: str, max_data: int) -> np.ndarray:
-        """Member ``member`` as an array, refused if it holds more than ``max_data`` bytes of
-        data (checked on the zip directory before decompressing, and while reading)."""
-        info = self._info.get(member + ".npy")
-        if info is None:
-            raise self.error(member, "is missing")
-        limit = max_data + _NPY_HEADER
-        if info.file_size > limit:
-            raise self.error(
-                member, f"holds {info.file_size} bytes, more than the {limit} its header implies"
-            )
-        try:
-            with self._zip.open(info) as fh:
-                raw = fh.read(limit + 1)
-            if len(raw) > limit:
-                raise self.error(member, f"holds more than the {limit} bytes its header implies")
-            return np.load(_io.BytesIO(raw), allow_pickle=False)
-        except ValueError as err:
-            if str(err).startswith(repr(self.name)):
-                raise
-            raise self.error(member, f"is not a valid array ({err})") from None
-        except (
-            zipfile.BadZipFile,
-            zlib.error,
-            OSError,
-            EOFError,
-            NotImplementedError,
-            RuntimeError,
-        ) as err:
-            raise self.error(member, f"cannot be read ({type(err).__name__}: {err})") from None
+def _text(a: NpzArchive, member: str, max_chars: int) -> str:
+    return str(a.read(member, ArraySpec("text", (), max_bytes=4 * max_chars)))
 
 
-def _text(a: _Archive, member: str, max_chars: int) -> str:
-    v = a.array(member, 4 * max_chars)
-    if v.shape != () or v.dtype.kind != "U":
-        raise a.error(member, f"must be a text scalar, found {v.dtype} of shape {v.shape}")
-    return str(v)
-
-
-def _ints(a: _Archive, member: str, shape: tuple[int, ...]) -> np.ndarray:
-    v = a.array(member, 8 * max(1, int(np.prod(shape))))
-    if v.dtype.kind not in "iu" or v.shape != shape:
-        raise a.error(member, f"must be integers of shape {shape}, found {v.dtype} {v.shape}")
-    return v.astype(np.int64)
+def _ints(a: NpzArchive, member: str, shape: tuple[int, ...]) -> np.ndarray:
+    return a.read(member, ArraySpec("int", shape, max_bytes=8 * max(1, int(np.prod(shape)))))
 
 
 def read(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], str]:
@@ -150,11 +90,8 @@ def read(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], str]:
     :func:`agents.lwpr.validate.check_state`. Raises one ``ValueError`` naming the file and
     the member for anything unexpected.
     """
-    from agents.lwpr.layout import offsets
-
-    a = _Archive(path)
-    try:
-        names = a.members()
+    with NpzArchive(path, MAX_BYTES) as a:
+        names = a.names
         if "format" not in names or _text(a, "format", 64) != FORMAT_NAME:
             raise ValueError(f"{a.name!r} is not a {FORMAT_NAME} model file")
         version = _ints(a, "version", ())
@@ -168,27 +105,16 @@ def read(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], str]:
         if not (1 <= n_in <= MAX_DIM and 1 <= n_out <= MAX_DIM):
             raise a.error("shape", f"[{n_in}, {n_out}] is not in [1, {MAX_DIM}]^2")
         expected = {*_SMALL, "params", "counts", "stats", *(f"rf_{d}" for d in range(n_out))}
-        if names != expected:
-            raise a.error("members", f"are {sorted(names)}; expected exactly {sorted(expected)}")
+        a.require(frozenset(expected))
         params = _text(a, "params", 64 * (64 + 2 * n_in * n_in))
         counts = _ints(a, "counts", (2, n_out))
         if np.any(counts < 0):
             raise a.error("counts", f"has a negative entry: {counts.tolist()}")
         stride = int(offsets(n_in, False)[-1])
         arrays: dict[str, np.ndarray] = {"shape": np.array([n_in, n_out]), "counts": counts}
-        stats = a.array("stats", 8 * (1 + 2 * n_in))
-        if stats.dtype != np.float64 or stats.shape != (1 + 2 * n_in,):
-            raise a.error("stats", f"must be float64 of shape ({1 + 2 * n_in},)")
-        arrays["stats"] = stats
+        arrays["stats"] = a.read("stats", ArraySpec("float64", (1 + 2 * n_in,)))
         for d in range(n_out):
             k = int(counts[0, d])
-            rows = a.array(f"rf_{d}", 8 * k * stride)
-            if rows.dtype != np.float64 or rows.ndim != 2 or rows.shape[0] != k:
-                raise a.error(
-                    f"rf_{d}", f"must be float64 of shape ({k}, stride), found "
-                    f"{rows.dtype} {rows.shape}"
-                )  # fmt: skip
-            arrays[f"rf_{d}"] = rows
+            spec = ArraySpec("float64", (k, None), max_bytes=8 * k * stride)
+            arrays[f"rf_{d}"] = a.read(f"rf_{d}", spec)
         return arrays, params
-    finally:
-        a.close()
