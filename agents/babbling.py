@@ -19,7 +19,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import zipfile
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -27,10 +26,23 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.files import atomic_path
+from agents.npz import ArraySpec, read_npz
 
 Array = NDArray[np.float64]
-#: Largest data set a file may hold (points); 10x the paper's 50,000 is far beyond any use.
+#: Largest data set a file may hold (points); 200x the paper's 50,000 is far beyond any use.
 MAX_POINTS = 10_000_000
+#: Physical bounds of a point, per block of ``X`` (angle rad, velocity rad/s, acceleration
+#: rad/s^2) and of ``Y`` (V): each an order of magnitude or more beyond the arm's (joint
+#: ranges under one turn, measured velocities clipped at 10 rad/s, desired accelerations at
+#: most 50 rad/s^2, a 32 V supply), so real data always fit and a corrupt file does not.
+LIMITS = {"angle": 2 * np.pi, "velocity": 100.0, "acceleration": 1e4, "volts": 1000.0}
+#: Most characters of the saved config (JSON).
+MAX_CONFIG_CHARS = 2**16
+_MEMBERS = {
+    "X": ArraySpec("float64", (None, None)),
+    "Y": ArraySpec("float64", (None, None)),
+    "config": ArraySpec("text", (), max_bytes=4 * MAX_CONFIG_CHARS),
+}
 
 
 @dataclass
@@ -55,6 +67,14 @@ class BabblingData:
             )
         if not (np.all(np.isfinite(X)) and np.all(np.isfinite(Y))):
             raise ValueError("babbling data hold NaN or inf values")
+        m = Y.shape[1]
+        blocks = zip(LIMITS.items(), (X[:, :m], X[:, m : 2 * m], X[:, 2 * m :], Y), strict=True)
+        for (what, bound), values in blocks:
+            if values.size and np.max(np.abs(values)) > bound:
+                raise ValueError(
+                    f"babbling data hold {what} {np.max(np.abs(values)):g}, beyond the physical "
+                    f"bound {bound:g} (agents.babbling.LIMITS)"
+                )
         self.X, self.Y = X, Y
 
     def __len__(self) -> int:
@@ -77,24 +97,19 @@ class BabblingData:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> BabblingData:
-        """Read a file written by :meth:`save`; no pickle, shapes and values checked.
+        """Read a file written by :meth:`save` (bounded: :func:`agents.npz.read_npz`); no
+        pickle, dtypes, shapes and values checked (finite, within :data:`LIMITS`).
 
         :param path: the file.
         :raises ValueError: naming the file, for anything but a valid babbling data set.
         """
         try:
-            with zipfile.ZipFile(path) as zf:
-                size = sum(info.file_size for info in zf.infolist())
-            if size > MAX_POINTS * 12 * 8 + 1_000_000:
-                raise ValueError(f"{size} bytes uncompressed, more than {MAX_POINTS} points")
-            with np.load(path, allow_pickle=False) as data:
-                if set(data.files) != {"X", "Y", "config"}:
-                    raise ValueError(f"members {sorted(data.files)}, expected X, Y, config")
-                X, Y, config = data["X"], data["Y"], json.loads(str(data["config"]))
+            arrays = read_npz(path, _MEMBERS, MAX_POINTS * 12 * 8 + 4 * MAX_CONFIG_CHARS)
+            config = json.loads(str(arrays["config"]))
             if not isinstance(config, dict):
                 raise ValueError("config is not a JSON object")
-            return cls(X, Y, config)
+            return cls(arrays["X"], arrays["Y"], config)
         except FileNotFoundError:
             raise
-        except (ValueError, OSError, zipfile.BadZipFile, json.JSONDecodeError) as err:
-            raise ValueError(f"{os.fspath(path)!r} is not a babbling data file: {err}") from err
+        except (ValueError, RecursionError) as err:  # RecursionError: JSON nested too deep
+            raise ValueError(f"{os.fspath(path)!r} is not a babbling data file: {err}") from None
