@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm.auto import tqdm
 
+from agents.babbling import BabblingData
 from agents.experiments import backends
 from agents.experiments.provenance import code_version
 from agents.experiments.runspec import (
@@ -39,6 +40,7 @@ from agents.experiments.runspec import (
     execute,
     run_key,
 )
+from agents.experiments.traces import read_trace
 from agents.files import atomic_path, atomic_write_json
 
 RECORD_FORMAT = "crs-gym run record"
@@ -160,10 +162,7 @@ def load_record(out: Path, spec: RunSpec, key: str) -> tuple[RunRecord | None, s
         if not isinstance(run["cycles"], list):
             raise ValueError("its 'cycles' is not a list")
         if saved["trace"] is not None:
-            with np.load(path.parent / saved["trace"], allow_pickle=False) as data:
-                if str(data["__key__"]) != key:
-                    raise ValueError(f"its trace {saved['trace']!r} belongs to another run")
-                trace = {k: data[k] for k in data.files if k != "__key__"}
+            trace = read_trace(path.parent / saved["trace"], key)
     except (OSError, ValueError, KeyError, TypeError) as err:
         return None, f"run record {str(path)!r} cannot be read ({type(err).__name__}: {err})"
     return RunRecord(spec, key, run, trace, reused=True), None
@@ -182,10 +181,8 @@ def _babbling_on_disk(out: Path, bspec: BabblingSpec, notes: list[str]) -> str |
     if not path.exists():
         return None
     try:
-        with np.load(path, allow_pickle=False) as data:
-            if data["X"].shape[0] != data["Y"].shape[0]:
-                raise ValueError("X and Y differ in length")
-    except (OSError, ValueError, KeyError) as err:
+        BabblingData.load(path)
+    except (OSError, ValueError) as err:
         notes.append(f"babbling data {str(path)!r} cannot be read ({err}); collecting it again")
         print(notes[-1], file=sys.stderr)
         return None
