@@ -39,6 +39,9 @@ _TORQUE = pb.TORQUE_CONTROL
 GRAVITY = 9.81
 #: Radius of the payload sphere (m); its rotational inertia is a solid sphere's, 2/5 m r^2.
 PAYLOAD_RADIUS = 0.03
+#: Largest payload (kg): five times the heaviest in the project's experiments (2 kg), a bound
+#: of the simulation's meaning; a huge mass makes the dynamics NaN (1e308 kg did).
+MAX_PAYLOAD_KG = 10.0
 
 
 class A460Plant:
@@ -103,7 +106,7 @@ class A460Plant:
         """Attach a point-like payload of ``kg`` at the tool flange (0 removes it).
 
         :raises TypeError: for a ``kg`` that is not a real number.
-        :raises ValueError: for a negative or non-finite one.
+        :raises ValueError: for one outside ``[0, MAX_PAYLOAD_KG]`` (NaN and inf included).
         """
         if isinstance(kg, (bool, np.bool_)) or not isinstance(
             kg, (int, float, np.integer, np.floating)
@@ -111,8 +114,10 @@ class A460Plant:
             raise TypeError(
                 f"payload_kg={kg!r} must be a real number (kg), got {type(kg).__name__}"
             )
-        if not (np.isfinite(kg) and kg >= 0):
-            raise ValueError(f"payload_kg={kg!r} must be a finite number >= 0 (kg)")
+        if not 0 <= kg <= MAX_PAYLOAD_KG:  # false for NaN; exact for ints of any size
+            raise ValueError(
+                f"payload_kg={kg!r:.40} must be a finite number in [0, {MAX_PAYLOAD_KG:g}] kg"
+            )
         kg = float(kg)
         inertia = 0.4 * kg * PAYLOAD_RADIUS**2
         self.client.changeDynamics(

@@ -66,6 +66,21 @@ def test_env_checker_all_render_modes(env_id: str) -> None:
     env.close()
 
 
+@pytest.mark.parametrize(
+    "render_mode", [None, "rgb_array", pytest.param("human", marks=needs_display)]
+)
+@pytest.mark.parametrize("env_id", crs_gym.ENV_IDS)
+def test_sb3_checker_with_its_render_check(env_id: str, render_mode: str | None) -> None:
+    """SB3's render check renders, closes the env and then resets and steps it (its NaN
+    check): it failed with 'the env is closed' on both ids."""
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make(env_id, normalize_action=True, render_mode=render_mode, width=32, height=32)
+    messages = _warnings_of(lambda: sb3_check_env(env.unwrapped, skip_render_check=False))
+    assert messages == []
+    env.close()
+
+
 def test_passive_checker_through_make_is_silent() -> None:
     env = gym.make(FIG8)
     messages = _warnings_of(lambda: (env.reset(seed=0), env.step(env.action_space.sample())))

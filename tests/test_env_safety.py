@@ -13,7 +13,7 @@ from gymnasium.utils.env_checker import check_env
 
 from crs_gym import trajectory
 from crs_gym.bullet import check_display, stdout_silenced
-from crs_gym.envs import A460Env
+from crs_gym.envs import A460Env, args
 from tests.helpers import FIG8, pd_volts
 
 
@@ -90,20 +90,26 @@ def test_wrong_types_raise_type_errors_naming_the_argument(kwargs: dict, message
         gym.make(FIG8, **kwargs)
 
 
-def test_wrong_render_mode_type_raises_from_the_class() -> None:
-    """(gym.make itself fails on a non-str render mode before the env is made.)"""
+@pytest.mark.filterwarnings("ignore:.*not in the possible render_modes")
+def test_wrong_render_mode_type_raises_through_make() -> None:
+    """gym.make tests ``mode in render_modes`` and then called str methods on an int mode (an
+    AttributeError inside Gymnasium); the env's own TypeError comes first now."""
+    with pytest.raises(TypeError, match="render_mode=1 must be a str or None, got int"):
+        gym.make(FIG8, render_mode=1)
     with pytest.raises(TypeError, match="render_mode=1 must be a str or None, got int"):
         A460Env(render_mode=1)
+    with pytest.raises(ValueError, match=r"render_mode='rgb' must be None or one of"):
+        gym.make(FIG8, render_mode="rgb")
 
 
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"max_joint_speed": 0.0}, r"max_joint_speed=0.0 must be a finite number > 0 \(rad/s\)"),
-        ({"reset_noise_scale": -0.1}, "reset_noise_scale=-0.1 must be a finite number >= 0"),
+        ({"max_joint_speed": 0.0}, r"max_joint_speed=0.0 must be a finite number in \(0, 100\]"),
+        ({"reset_noise_scale": -0.1}, r"reset_noise_scale=-0.1 must be a finite number in \[0, 3"),
         ({"reward_weights": (1.0, 2.0, 3.0)}, "must hold 2 numbers, got 3"),
-        ({"reward_weights": (1.0, float("nan"))}, "two finite numbers >= 0"),
-        ({"width": 8}, "width=8 must be an int >= 16"),
+        ({"reward_weights": (1.0, float("nan"))}, r"entry=nan must be a finite number in \[0, 1e"),
+        ({"width": 8}, r"width=8 must be a finite number in \[16, 4096\] pixels"),
     ],
 )
 def test_right_types_out_of_range_stay_value_errors(kwargs: dict, message: str) -> None:
@@ -111,15 +117,107 @@ def test_right_types_out_of_range_stay_value_errors(kwargs: dict, message: str) 
         gym.make(FIG8, **kwargs)
 
 
-def test_a_closed_env_says_so() -> None:
-    env = gym.make(FIG8, render_mode="rgb_array", width=32, height=32)
-    obs, _ = env.reset(seed=0)
+HUGE_INT = 10**400  # beyond float's range: float() raised OverflowError
+
+
+@pytest.mark.parametrize(
+    "name, value",
+    [(name, value) for name in ("Tc", "lead_in", "payload_kg", "sensor_noise",
+                                "reset_noise_scale", "max_joint_speed")
+     for value in (float("nan"), float("inf"), -float("inf"), 1e300, -1e300, HUGE_INT)]
+    + [(name, value) for name in ("frame_skip", "n_cycles", "width", "height")
+       for value in (0, -1, HUGE_INT)]
+    + [("reward_weights", (1.0, 1e300)), ("reward_weights", (HUGE_INT, 0.0)),
+       ("reward_weights", (-1.0, 0.0)), ("reward_weights", (1.0, float("inf")))],
+)  # fmt: skip
+def test_every_numeric_argument_is_range_checked(name: str, value: object) -> None:
+    """Out of its documented range (NaN, inf, absurd magnitudes, an int beyond float's range):
+    a ValueError naming the argument, before any simulator is made. (``sensor_noise=1e300``
+    gave a reward of -inf, ``payload_kg=1e308`` NaN observations, ``Tc=10**400`` an
+    OverflowError.)"""
+    with pytest.raises(ValueError, match=rf"^{name}( entry)?=.{{1,80}} must be a finite number"):
+        A460Env(**{name: value})
+
+
+def test_documented_ranges_are_the_checked_ones() -> None:
+    """Each argument's row in the docstring's table states the range the env enforces; the
+    bounds themselves are accepted, a step beyond them refused."""
+    doc = A460Env.__doc__
+    assert doc is not None
+    rows = [line.split("|")[1] + "|" + line.split("|")[3] for line in doc.splitlines()
+            if line.strip().startswith("|") and line.count("|") >= 4]  # fmt: skip
+    for name, (low, high, _, open_low) in args.RANGES.items():
+        shown = "pi" if high == np.pi else f"{high:g}"
+        stated = f"{'(' if open_low else '['}{low:g}, {shown}]"
+        assert any(name in row.split("|")[0] and stated in row for row in rows), (name, stated)
+        assert args.in_range(name, high) == high
+        with pytest.raises(ValueError):
+            args.in_range(name, high * (1 + 1e-9) + 1e-9)
+        with pytest.raises(ValueError):
+            args.in_range(name, low if open_low else low - 1e-9)
+
+
+@pytest.mark.parametrize("payload", [1e308, -0.1, float("nan"), float("inf"), 10.01, HUGE_INT])
+def test_reset_payload_option_is_range_checked_and_changes_nothing(payload: float) -> None:
+    env = gym.make(FIG8, payload_kg=1.0)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"payload_kg=.{1,60} must be a finite number in \[0, 10"):
+        env.reset(options={"payload_kg": payload})
+    with pytest.raises(ValueError, match=r"payload_kg=.{1,60} must be a finite number in \[0, 10"):
+        env.unwrapped.set_payload(payload)
+    assert env.unwrapped.plant.payload_kg == 1.0
+    obs, *_ = env.step(np.zeros(3, np.float32))
+    assert np.all(np.isfinite(obs))
     env.close()
-    env.close()  # a second close is allowed
-    for call in (lambda: env.step(pd_volts(obs)), lambda: env.reset(seed=0), env.render,
-                 lambda: env.unwrapped.set_payload(1.0)):  # fmt: skip
-        with pytest.raises(RuntimeError, match="the env is closed"):
-            call()
+
+
+@pytest.mark.parametrize("seed", [-1, -(2**70)])
+def test_negative_seed_is_refused_with_one_line(seed: int) -> None:
+    env = gym.make(FIG8)
+    with pytest.raises(ValueError, match=rf"^seed={seed} must be None or an int >= 0$"):
+        env.reset(seed=seed)
+    with pytest.raises(TypeError, match=r"seed=1\.5 must be an int, got float"):
+        env.reset(seed=1.5)
+    with pytest.raises(TypeError, match="options='x' must be a mapping"):
+        env.reset(options="x")
+    env.close()
+
+
+@pytest.mark.parametrize("action", [[HUGE_INT, 0, 0], np.array([HUGE_INT, 0, 0], dtype=object)])
+def test_an_int_beyond_float_range_in_an_action_is_a_value_error(action) -> None:
+    env = gym.make(FIG8)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action .{1,60} must be 3 motor voltages"):
+        env.step(action)
+    env.close()
+
+
+def test_a_closed_env_opens_again_where_it_was() -> None:
+    """close() releases PyBullet; the env then steps on from the state it was closed in, bit
+    for bit as one never closed (SB3's render check closes the env and steps it again)."""
+    reference = gym.make(FIG8, render_mode="rgb_array", width=32, height=32, payload_kg=0.5)
+    env = gym.make(FIG8, render_mode="rgb_array", width=32, height=32, payload_kg=0.5)
+    runs = []
+    for e, close_at in ((reference, None), (env, 40)):
+        obs, _ = e.reset(seed=3)
+        e.unwrapped.set_payload(0.7)
+        out = []
+        for k in range(80):
+            if k == close_at:
+                e.close()
+                e.close()  # a second close is allowed
+            obs, reward, _, _, info = e.step(pd_volts(obs))
+            out.append((obs, reward, info["q"], info["payload_kg"]))
+        runs.append(out)
+        assert e.render().shape == (32, 32, 3)
+    for a, b in zip(*runs, strict=True):
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+    env.close()
+    obs, _ = env.reset(seed=3)  # reset after close: a fresh episode as on a new env
+    np.testing.assert_array_equal(obs, gym.make(FIG8).reset(seed=3)[0])
+    env.close()
+    reference.close()
 
 
 def test_human_mode_without_a_display_raises_before_pybullet(monkeypatch) -> None:

@@ -38,7 +38,16 @@ _NATIVE_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
 _Q, _QD, _X, _X_D, _TAU, _VOLTS, _CURRENT = (
     m.SPANS[name][0] for name in ("q", "qd", "x", "x_d", "tau", "volts", "current")
 )
-_CLOSED = "the env is closed: make a new one (close() released its PyBullet client)"
+
+
+class _RenderModes(list[str]):
+    """The render modes, refusing a mode that is not a str with the env's own ``TypeError``:
+    ``gym.make`` tests ``mode in render_modes`` and then calls str methods on the mode before
+    the env is made (``render_mode=1`` failed inside Gymnasium)."""
+
+    def __contains__(self, mode: object) -> bool:
+        args.text("render_mode", mode, optional=True)
+        return super().__contains__(mode)
 
 
 class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
@@ -116,29 +125,32 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     | kwarg | default | meaning |
     |-------|---------|---------|
     | trajectory | "figure8" | ``"figure8"`` (the paper's, horizontal) or ``"circle"`` (vertical) |
-    | Tc | 8.0 | period of one cycle (s), a multiple of 1 ms; long ones computed as needed |
-    | n_cycles | 1 | cycles per episode; ``None`` for an endless episode |
-    | lead_in | 1.0 | smooth start from rest before cycle 0 (s), a multiple of 1 ms |
+    | Tc | 8.0 | period of one cycle (s, (0, 1e+06]), a multiple of 1 ms; long ones made as needed |
+    | n_cycles | 1 | cycles per episode, [1, 1e+09]; ``None`` for an endless episode |
+    | lead_in | 1.0 | smooth start from rest before cycle 0 (s, [0, 1e+06]), a multiple of 1 ms |
     | path_params | None | path geometry overrides, e.g. ``{"center": (0.57, 0, 0.3), "a": 0.1}`` |
-    | payload_kg | 0.0 | payload at the tool, unknown to the nominal model; also ``set_payload`` |
-    | sensor_noise | 1.0 | std of encoder noise before quantising (counts); 0: quantisation only |
-    | frame_skip | 1 | 1 ms steps per action (the action is held) |
-    | reward_weights | (1.0, 0.001) | ``(w_track, w_effort)`` of the reward |
-    | reset_noise_scale | 0.0 | uniform noise on the initial joint angles (rad) |
-    | max_joint_speed | 2 pi | overspeed limit (rad/s) that terminates the episode |
+    | payload_kg | 0.0 | payload at the tool (kg, [0, 10]), unknown to the nominal model |
+    | sensor_noise | 1.0 | std of encoder noise before quantising (counts, [0, 10000]); 0: none |
+    | frame_skip | 1 | 1 ms steps per action (the action is held), [1, 10000] |
+    | reward_weights | (1.0, 0.001) | ``(w_track, w_effort)`` of the reward, each in [0, 1e+06] |
+    | reset_noise_scale | 0.0 | uniform noise on the initial joint angles (rad, [0, pi]) |
+    | max_joint_speed | 2 pi | overspeed limit (rad/s, (0, 100]) that terminates the episode |
     | motor | None | :class:`~crs_gym.motor.MotorParams` of the plant; the A460's by default |
     | plant | "paper" | ``"paper"``, ``"literature"``, ``"ideal"``, a mapping or a .json path |
     | normalize_action | False | actions in [-1, 1] (fractions of the supply), for RL |
     | render_mode | None | ``"rgb_array"`` (headless) or ``"human"`` (PyBullet GUI) |
-    | width, height | 480, 360 | rendered frame size (pixels) |
+    | width, height | 480, 360 | rendered frame size (pixels, each in [16, 4096]) |
 
     Arguments of the wrong type raise ``TypeError`` naming the argument and the type expected;
-    of the right type but out of range, ``ValueError`` naming the value. After :meth:`close`,
-    ``step``, ``reset`` and ``render`` raise ``RuntimeError``.
+    of the right type but out of range (the ranges: :data:`crs_gym.envs.args.RANGES`),
+    ``ValueError`` naming the value. ``reset`` takes ``seed`` None or an int >= 0 and the
+    option ``payload_kg`` (kg, [0, 10]). :meth:`close` releases the PyBullet client; any later
+    call opens a new one in the state the env was closed in (Gymnasium's and SB3's checkers
+    close an env and go on using it).
     """
 
     metadata: ClassVar[dict[str, Any]] = {
-        "render_modes": ["human", "rgb_array"],
+        "render_modes": _RenderModes(["human", "rgb_array"]),
         "render_fps": 1000,
     }
 
@@ -163,7 +175,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         height: int = 360,
     ) -> None:
         self._init_kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
-        self.plant = None  # until the arguments are checked: close() is then a no-op
+        self.plant: A460Plant | None = None  # until the arguments are checked: close() no-ops
         kwargs = {k: v for k, v in self._init_kwargs.items() if k != "plant"}
         path = args.check_arguments(PATHS, self.metadata["render_modes"], **kwargs)
         self.plant_name, plant_values = load_plant(plant)
@@ -191,9 +203,9 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         ideal = is_ideal(plant_values)
         compliant = not ideal and bool(np.any(plant_values["stiffness"] > 0))
         # A compliant joint carries the rotor inertia on its motor side, not on the link.
-        link_motor = self.motor.replace(J_rotor=0.0) if compliant else self.motor
+        self._link_motor = self.motor.replace(J_rotor=0.0) if compliant else self.motor
         self.plant = A460Plant(
-            link_motor, DT, gui=render_mode == "human", state=mem[m.STATE : m.STATE_END]
+            self._link_motor, DT, gui=render_mode == "human", state=mem[m.STATE : m.STATE_END]
         )
         # the stability check's link inertia: the mass matrix's diagonal at the start pose
         link_inertia = np.diag(self.plant.mass_matrix(self.reference.sample(0)[:3]))
@@ -245,21 +257,28 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
-        """Start at rest on the reference; ``options={"payload_kg": m}`` sets the payload."""
-        if self.plant is None:
-            raise RuntimeError(_CLOSED)
-        super().reset(seed=seed)
-        options = options or {}
+        """Start at rest on the reference; ``options={"payload_kg": m}`` sets the payload.
+
+        :param seed: None or an int >= 0.
+        :param options: None or a mapping; its one key ``payload_kg`` (kg, [0, 10]).
+        :raises TypeError: for a seed that is not an int or options that are not a mapping.
+        :raises ValueError: for a negative seed, an unknown option or a payload out of range
+            (nothing is changed then).
+        """
+        seed = args.seed(seed)
+        options = args.mapping("options", options)
         unknown = set(options) - {"payload_kg"}
         if unknown:
             raise ValueError(f"unknown reset option(s) {sorted(unknown)}; valid: ['payload_kg']")
-        self.plant.set_payload(options.get("payload_kg", self._payload_default))
+        plant = self._open()
+        plant.set_payload(options.get("payload_kg", self._payload_default))  # checks it first
+        super().reset(seed=seed)
         self._k = 0
         ref = self.reference.sample(0)
         q0 = ref[:3].copy()
         if self.reset_noise_scale > 0:
             q0 += self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, 3)
-        self.plant.reset(q0, np.zeros(3))
+        plant.reset(q0, np.zeros(3))
         self.drive.reset()
         if self.drivetrain is not None:
             self.drivetrain.reset(q0)
@@ -282,7 +301,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         # all the arithmetic in two compiled calls around the physics (memory.actuate, .sense).
         plant = self.plant
         if plant is None:
-            raise RuntimeError(_CLOSED)
+            plant = self._open()
         if not (
             type(action) is np.ndarray and action.shape == (3,) and action.dtype in _NATIVE_FLOATS
         ):
@@ -334,9 +353,7 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def set_payload(self, kg: float) -> None:
         """Change the tool payload now, mid-episode included (the nominal model is not told)."""
-        if self.plant is None:
-            raise RuntimeError(_CLOSED)
-        self.plant.set_payload(kg)
+        self._open().set_payload(kg)
 
     # ------------------------------------------------------------------ parts
     def _get_info(self) -> dict[str, Any]:
@@ -373,44 +390,58 @@ class A460Env(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     # ------------------------------------------------------------------ render / lifecycle
     def render(self) -> NDArray[np.uint8] | None:
         """An RGB frame (``rgb_array``) with the path in grey and the current target in red."""
-        if self.plant is None:
-            raise RuntimeError(_CLOSED)
+        plant = self._open()
         if self.render_mode is None:
             gym.logger.warn(
                 "render() called with render_mode=None; pass render_mode='rgb_array' to make()"
             )
             return None
         if not self._markers:
-            self.plant.add_floor()
+            plant.add_floor()
             ref = self.reference
             picks = range(ref.n_lead, ref.n_rows, max(1, ref.n_cycle // 60))
             path = np.array([ref.sample(k)[9:12] for k in picks])
-            self._markers = self.plant.add_markers(path, 0.006, (0.3, 0.3, 0.3, 1.0))
-            self._markers += self.plant.add_markers(path[:1], 0.015, (0.9, 0.1, 0.1, 1.0))
-        self.plant.move_marker(self._markers[-1], self.reference.sample(self._k)[9:12])
+            self._markers = plant.add_markers(path, 0.006, (0.3, 0.3, 0.3, 1.0))
+            self._markers += plant.add_markers(path[:1], 0.015, (0.9, 0.1, 0.1, 1.0))
+        plant.move_marker(self._markers[-1], self.reference.sample(self._k)[9:12])
         if self.render_mode == "rgb_array":
-            return self.plant.render(self.width, self.height)
+            return plant.render(self.width, self.height)
         return None
 
     def close(self) -> None:
-        """Release the PyBullet client; a second call does nothing."""
+        """Release the PyBullet client (a later call opens a new one); a second call does
+        nothing."""
         if getattr(self, "plant", None) is not None:
+            self._payload_closed = self.plant.payload_kg
             self.plant.close()
             self.plant = None
+            self._markers = []
+
+    def _open(self) -> A460Plant:
+        """The plant, opened anew after :meth:`close` in the state it was closed in (the
+        joint state lives in the env's memory block, the drives' and sensors' state too)."""
+        if self.plant is None:
+            state = self._mem[m.STATE : m.STATE_END]
+            q, qd = state.copy()
+            self.plant = A460Plant(
+                self._link_motor, DT, gui=self.render_mode == "human", state=state
+            )
+            self.plant.reset(q, qd)
+            self.plant.set_payload(self._payload_closed)
+        return self.plant
 
     def __getstate__(self) -> dict[str, Any]:
-        if self.plant is None:
-            raise RuntimeError(_CLOSED)
+        plant = self._open()
         rng = self._np_random.bit_generator.state if self._np_random is not None else None
         return {
             "kwargs": self._init_kwargs,
             "k": self._k,
-            "q": self.plant.q.copy(),
-            "qd": self.plant.qd.copy(),
+            "q": plant.q.copy(),
+            "qd": plant.qd.copy(),
             "current": self.drive.current.copy(),
             "drivetrain": None if self.drivetrain is None else self.drivetrain.state.copy(),
             "encoders": self.encoders.get_state(),
-            "payload_kg": self.plant.payload_kg,
+            "payload_kg": plant.payload_kg,
             "payload_default": self._payload_default,
             "rng": rng,
         }

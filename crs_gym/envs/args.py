@@ -11,10 +11,33 @@ from numpy.typing import NDArray
 
 from crs_gym.bullet import check_display
 from crs_gym.motor import MotorParams
+from crs_gym.plant import MAX_PAYLOAD_KG
+
+#: Ranges of the env's numeric arguments: name -> (low, high, unit, low excluded). Finite and
+#: physical, each far beyond any use (documented in A460Env's Arguments table).
+RANGES: dict[str, tuple[float, float, str, bool]] = {
+    "Tc": (0.0, 1e6, "s", True),
+    "lead_in": (0.0, 1e6, "s", False),
+    "payload_kg": (0.0, MAX_PAYLOAD_KG, "kg", False),
+    "sensor_noise": (0.0, 1e4, "counts", False),
+    "reset_noise_scale": (0.0, np.pi, "rad", False),
+    "max_joint_speed": (0.0, 100.0, "rad/s", True),
+    "reward_weight": (0.0, 1e6, "", False),
+    "frame_skip": (1, 10_000, "steps", False),
+    "n_cycles": (1, 10**9, "cycles", False),
+    "width": (16, 4096, "pixels", False),
+    "height": (16, 4096, "pixels", False),
+}
+
+
+def _short(value: Any) -> str:
+    """``repr(value)``, cut to 60 characters (a 400-digit int is not a message)."""
+    text = repr(value)
+    return text if len(text) <= 60 else f"{text[:40]}... ({len(text)} characters)"
 
 
 def _type_error(name: str, value: Any, expected: str) -> TypeError:
-    return TypeError(f"{name}={value!r} must be {expected}, got {type(value).__name__}")
+    return TypeError(f"{name}={_short(value)} must be {expected}, got {type(value).__name__}")
 
 
 def real(name: str, value: Any) -> float:
@@ -26,7 +49,10 @@ def real(name: str, value: Any) -> float:
         value, (int, float, np.integer, np.floating)
     ):
         raise _type_error(name, value, "a real number (float)")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond float's range
+        raise ValueError(f"{name}={_short(value)} must be a finite number") from None
 
 
 def integer(name: str, value: Any) -> int:
@@ -88,15 +114,31 @@ def reals(name: str, value: Any, n: int) -> tuple[float, ...]:
     return out
 
 
-def at_least(name: str, value: float, low: float, unit: str = "", strict: bool = False) -> float:
-    """``value`` if it is finite and ``>= low`` (``> low`` when ``strict``).
+def in_range(name: str, value: float, what: str | None = None) -> float:
+    """``value`` if it is finite and within :data:`RANGES` ``[what or name]``.
 
-    :raises ValueError: otherwise.
+    :raises ValueError: otherwise, naming the value and the range.
     """
-    ok = np.isfinite(value) and (value > low if strict else value >= low)
-    if not ok:
-        bound = f"{'>' if strict else '>='} {low:g}"
-        raise ValueError(f"{name}={value!r} must be a finite number {bound}{unit}")
+    low, high, unit, open_low = RANGES[what or name]
+    # plain comparisons: exact for ints of any size, false for NaN, false at inf
+    above = value > low if open_low else value >= low
+    if not (above and value <= high):
+        bound = f"in ({low:g}, {high:g}]" if open_low else f"in [{low:g}, {high:g}]"
+        raise ValueError(f"{name}={_short(value)} must be a finite number {bound} {unit}".strip())
+    return value
+
+
+def seed(value: Any) -> int | None:
+    """A ``reset`` seed: None or an int >= 0 (the generator's own error is not one line).
+
+    :raises TypeError: for anything but None or an int.
+    :raises ValueError: for a negative int.
+    """
+    if value is None:
+        return None
+    value = integer("seed", value)
+    if value < 0:
+        raise ValueError(f"seed={value} must be None or an int >= 0")
     return value
 
 
@@ -136,19 +178,17 @@ def check_arguments(
 
     if trajectory not in paths:
         raise ValueError(f"trajectory={trajectory!r} must be one of {sorted(paths)}")
-    if n_cycles is not None and n_cycles < 1:
-        raise ValueError(f"n_cycles={n_cycles!r} must be an int >= 1 or None")
-    if frame_skip < 1:
-        raise ValueError(f"frame_skip={frame_skip!r} must be an int >= 1")
     if render_mode is not None and render_mode not in render_modes:
         raise ValueError(f"render_mode={render_mode!r} must be None or one of {list(render_modes)}")
-    if not all(np.isfinite(w) and w >= 0 for w in weights):
-        raise ValueError(f"reward_weights={reward_weights!r} must be two finite numbers >= 0")
-    at_least("reset_noise_scale", reset_noise_scale, 0.0)
-    at_least("max_joint_speed", max_joint_speed, 0.0, " (rad/s)", strict=True)
-    for name, value in (("width", width), ("height", height)):
-        if value < 16:
-            raise ValueError(f"{name}={value!r} must be an int >= 16 (pixels)")
+    for name, value in (("Tc", Tc), ("lead_in", lead_in), ("payload_kg", payload_kg),
+                        ("sensor_noise", sensor_noise), ("max_joint_speed", max_joint_speed),
+                        ("reset_noise_scale", reset_noise_scale), ("frame_skip", frame_skip),
+                        ("width", width), ("height", height)):  # fmt: skip
+        in_range(name, value)
+    if n_cycles is not None:
+        in_range("n_cycles", n_cycles)
+    for w in weights:
+        in_range("reward_weights entry", w, "reward_weight")
     if render_mode == "human":
         check_display()
     try:
@@ -166,8 +206,8 @@ def action(value: Any) -> NDArray[np.float64]:
     """
     try:
         volts = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"action {value!r} must be 3 motor voltages (V)") from err
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an int beyond float's
+        raise ValueError(f"action {_short(value)} must be 3 motor voltages (V)") from None
     if volts.shape != (3,):
         raise ValueError(f"action must have shape (3,) (volts per joint), got shape {volts.shape}")
     return volts  # finiteness is checked by the amplifier, in the same pass as clipping
