@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import json
+import os
+import stat
 import subprocess
 import sys
 import zipfile
@@ -12,8 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.lwpr import LWPR
+from agents.lwpr import LWPR, io
 from agents.lwpr.layout import FIELD_INDEX, offsets
+from tests.npz_mutations import fuzz
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -201,7 +204,7 @@ _CHILD = """
 import sys
 from pathlib import Path
 import numpy as np
-from agents.lwpr import LWPR
+from agents.lwpr import LWPR, io
 
 def state(m):
     rows = [m._F[d, : m.num_rfs[d]] for d in range(m.n_out)]
@@ -279,3 +282,27 @@ def test_fuzzed_files_are_refused_or_load_unchanged(model: LWPR, tmp_path: Path)
         "rf_0 SSs2",
         "rf_0 lambda",
     }
+
+
+def test_structure_mutations_are_refused_or_valid(model: LWPR, tmp_path: Path) -> None:
+    """Headers (shape, dtype, Fortran flag, text, length), data sizes, zip-directory sizes and
+    extra or missing members mutated: a ValueError naming the file, or a valid model whose
+    arrays are what numpy reads from the file. (A header claiming a huge shape raised
+    MemoryError, a malformed one tokenize.TokenError.)"""
+
+    def load(path: Path) -> dict[str, np.ndarray]:
+        LWPR.load(path)
+        return io.read(path)[0]
+
+    counts = fuzz(_saved(model, tmp_path), tmp_path, load)
+    assert counts["refused"] >= 250, counts
+
+
+def test_saved_models_have_the_mode_of_every_other_output(model: LWPR, tmp_path: Path) -> None:
+    """mkstemp made them 0600; other outputs are 0666 less the umask (0644 under 022)."""
+    old = os.umask(0o022)
+    try:
+        model.save(tmp_path / "m.npz")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "m.npz").stat().st_mode) == 0o644
