@@ -15,10 +15,10 @@ A file is a zip archive of ``.npy`` members:
              ``z_q = R^-T Phi^T y_q`` (:mod:`agents.issgpr.kernels`)
 =========== ===================================================================
 
-:func:`read` trusts nothing in a file. Members are read by the bounded reader of the LWPR
-files (:class:`agents.lwpr.io._Archive`: ``allow_pickle=False``; a member larger than the
-header ``shape`` implies is refused before it is decompressed, and reading stops at that
-size whatever the zip directory claims); exactly the members above must be present; every
+:func:`read` trusts nothing in a file. Members are read by the project's bounded reader
+(:class:`agents.npz.NpzArchive`: regular files only, each ``.npy`` header parsed strictly and
+its dtype, shape and size checked against what the header ``shape`` implies before anything
+is allocated); exactly the members above must be present; every
 dtype and shape is checked against ``shape``, every number for finiteness, ``R`` for being
 upper triangular with a positive diagonal. Whatever is wrong is one ``ValueError`` naming the
 file and the member. :func:`write` writes to a temporary name in the destination folder and
@@ -33,16 +33,15 @@ from typing import Any
 import numpy as np
 
 from agents.issgpr.params import MAX_FEATURES
-
-# The bounded member reader and the atomic writer are generic; they live with the LWPR files
-# for now.
-from agents.lwpr.io import _Archive, _ints, _text, savez_atomic
+from agents.npz import ArraySpec, NpzArchive, read_ints, read_text, savez_atomic
 
 FORMAT_NAME = "crs-gym-issgpr"
 FORMAT_VERSION = 1
 #: Largest input and output dimension a model (and so a file) may have.
 MAX_DIM = 4096
 _MEMBERS = {"format", "version", "params", "shape", "n_data", "omega", "R", "Z"}
+#: Largest file (bytes of member data) read: the factor R of MAX_FEATURES features dominates.
+MAX_BYTES = 8 * (2 * MAX_FEATURES) ** 2 + 2**24
 
 
 def write(path: str | os.PathLike[str], arrays: dict[str, np.ndarray], params_json: str) -> None:
@@ -56,31 +55,28 @@ def write(path: str | os.PathLike[str], arrays: dict[str, np.ndarray], params_js
 def read(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], str]:
     """Read and check a model file; returns its arrays (``shape``, ``n_data``, ``omega``,
     ``R``, ``Z``) and the parameter JSON (checked by the model)."""
-    a = _Archive(path)
-    try:
-        names = a.members()
-        if "format" not in names or _text(a, "format", 64) != FORMAT_NAME:
+    with NpzArchive(path, MAX_BYTES) as a:
+        names = set(a.names)
+        if "format" not in names or read_text(a, "format", 64) != FORMAT_NAME:
             raise ValueError(f"{a.name!r} is not a {FORMAT_NAME} model file")
-        version = int(_ints(a, "version", ()))
+        version = int(read_ints(a, "version", ()))
         if version != FORMAT_VERSION:
             raise a.error("version", f"is {version}; this library reads version {FORMAT_VERSION}")
         if names != _MEMBERS:
             raise a.error("members", f"are {sorted(names)}; expected exactly {sorted(_MEMBERS)}")
-        shape = _ints(a, "shape", (3,))
+        shape = read_ints(a, "shape", (3,))
         n_in, n_out, d = (int(v) for v in shape)
         if not (1 <= n_in <= MAX_DIM and 1 <= n_out <= MAX_DIM and 1 <= d <= MAX_FEATURES):
             raise a.error(
                 "shape", f"{shape.tolist()} is not in [1, {MAX_DIM}]^2 x [1, {MAX_FEATURES}]"
             )
-        n_data = _ints(a, "n_data", ())
+        n_data = read_ints(a, "n_data", ())
         if n_data < 0:
             raise a.error("n_data", f"is negative: {int(n_data)}")
         F = 2 * d
         arrays = {"shape": shape, "n_data": n_data}
         for name, dims in (("omega", (d, n_in)), ("R", (F, F)), ("Z", (n_out, F))):
-            v = a.array(name, 8 * dims[0] * dims[1])
-            if v.dtype != np.float64 or v.shape != dims:
-                raise a.error(name, f"must be float64 of shape {dims}, found {v.dtype} {v.shape}")
+            v = a.read(name, ArraySpec("float64", dims))
             if not np.all(np.isfinite(v)):
                 raise a.error(name, "has a non-finite entry")
             arrays[name] = v
@@ -89,6 +85,4 @@ def read(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], str]:
             raise a.error("R", "is not upper triangular")
         if not np.all(np.diag(R) > 0.0):
             raise a.error("R", "has a diagonal entry that is not positive")
-        return arrays, _text(a, "params", 256 + 32 * n_in)
-    finally:
-        a.close()
+        return arrays, read_text(a, "params", 256 + 32 * n_in)

@@ -111,7 +111,7 @@ def _bad_cases(d: dict[str, np.ndarray]) -> dict[str, tuple[dict[str, Any], str]
         "negative diagonal": ({**d, "R": neg}, "diagonal entry that is not positive"),
         "huge shape": ({**d, "shape": np.array([2, 3, 10**9])}, "'shape'"),
         "huge n_in": ({**d, "shape": np.array([2**40, 3, 15])}, "'shape'"),
-        "float shape": ({**d, "shape": np.array([2.0, 3.0, 15.0])}, "'shape' must be integers"),
+        "float shape": ({**d, "shape": np.array([2.0, 3.0, 15.0])}, "'shape' must be int"),
         "negative n_data": ({**d, "n_data": np.array(-1)}, "'n_data' is negative"),
         "params text": ({**d, "params": np.array("{")}, "'params' is not valid"),
         "params field": (
@@ -151,11 +151,15 @@ def test_crafted_files_are_refused(model: ISSGPR, tmp_path: Path, case: str) -> 
 def test_a_member_larger_than_its_header_implies_is_refused_unread(
     model: ISSGPR, tmp_path: Path
 ) -> None:
-    """A zip bomb: a member whose directory entry declares far more data than the header's
-    shape allows (32 MB of zeros, a few kB compressed) is refused before decompression."""
+    """A zip bomb: a member whose ``.npy`` header declares far more data than the model's
+    ``shape`` allows (32 MB of zeros, a few kB compressed) is refused from its header, before
+    its data are decompressed (:mod:`agents.npz`)."""
     huge: dict[str, Any] = {**saved(model, tmp_path), "R": np.zeros((2000, 2000))}
     path = tmp_path / "huge.npz"
     np.savez_compressed(path, **huge)
     assert path.stat().st_size < 100_000
-    with pytest.raises(ValueError, match=r"huge\.npz.*'R' holds \d+ bytes, more than"):
+    with pytest.raises(
+        ValueError,
+        match=r"huge\.npz.*'R' must be float64 of shape \(30, 30\), found float64 of shape \(2000, 2000\)",
+    ):
         ISSGPR.load(path)
