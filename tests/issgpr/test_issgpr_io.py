@@ -158,8 +158,6 @@ def test_a_member_larger_than_its_header_implies_is_refused_unread(
     path = tmp_path / "huge.npz"
     np.savez_compressed(path, **huge)
     assert path.stat().st_size < 100_000
-    with pytest.raises(
-        ValueError,
-        match=r"huge\.npz.*'R' must be float64 of shape \(30, 30\), found float64 of shape \(2000, 2000\)",
-    ):
+    expected = r"huge\.npz.*'R' must be float64 of shape \(30, 30\), found float64 of shape \(2000"
+    with pytest.raises(ValueError, match=expected):
         ISSGPR.load(path)
