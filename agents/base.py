@@ -119,7 +119,14 @@ class Agent(ABC):
 
 _REGISTRY: dict[str, type[Agent]] = {}
 #: Modules whose import registers the built-in agents (loaded on the first registry lookup).
-BUILTIN_AGENT_MODULES = ("agents.pd", "agents.ff", "agents.ct", "agents.lwpr_ff", "agents.residual")
+BUILTIN_AGENT_MODULES = (
+    "agents.pd",
+    "agents.ff",
+    "agents.ct",
+    "agents.lwpr_ff",
+    "agents.issgpr_ff",
+    "agents.residual",
+)
 
 
 def _load_builtin_agents() -> None:
