@@ -152,7 +152,7 @@ def _run_specs(where: str, fields: Mapping[str, Any], suffix: str) -> list[RunSp
         babbling = _mapping(where, "babbling", babbling)
         _check_keys(f"{where}: field 'babbling'", babbling, ("n_points",))
         n_points = _int(where, "babbling.n_points", babbling.get("n_points"), 100)
-    wants_babbling = agent == "lwpr-ff" and options.get("init") == "mb"
+    wants_babbling = agent in ("lwpr-ff", "issgpr-ff") and options.get("init") == "mb"
     if wants_babbling and babbling is None:
         raise ValueError(f"{where}: init = 'mb' needs field 'babbling' = {{ n_points = N }}")
     babbling_gains = {k: options[k] for k in GAIN_NAMES if k in options}  # the run's own PD

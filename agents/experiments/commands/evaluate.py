@@ -25,8 +25,11 @@ from agents.files import atomic_write_text, check_output_path
 def _parser() -> argparse.ArgumentParser:
     p = make_parser("evaluate", __doc__)
     p.add_argument("--env", default=DEFAULT_ENV_ID, help="env id")
-    p.add_argument("--agent", required=True, help="agent name, e.g. pd, ff, ct, lwpr-ff")
-    p.add_argument("--init", help="lwpr-ff initialisation: mb, rbd, gravity, none, load")
+    p.add_argument("--agent", required=True, help="agent name, e.g. pd, ff, ct, lwpr-ff, issgpr-ff")
+    p.add_argument(
+        "--init",
+        help="lwpr-ff / issgpr-ff initialisation: mb, rbd, gravity, none, load",
+    )
     p.add_argument("--agent-opt", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--cycles", type=int, default=1, help="trajectory cycles")
