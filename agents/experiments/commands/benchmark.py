@@ -1,4 +1,4 @@
-"""Speed benchmarks: ``crs-gym benchmark {env,lwpr,agents,all} [options]``.
+"""Speed benchmarks: ``crs-gym benchmark {env,lwpr,agents,learners,all} [options]``.
 
 ``env`` times ``gym.make(...).step`` against the bare PyBullet loop on the same URDF in the
 same process (:mod:`crs_gym.benchmark`; report the ratio, not raw seconds, on a shared
@@ -6,7 +6,9 @@ machine); ``lwpr`` the LWPR library (:mod:`agents.experiments.commands.bench_lwp
 reference C library with ``--reference DIR``); ``agents`` each controller's time per 1 ms step
 beside the env's (:mod:`agents.experiments.benchmark`); ``all`` the three with their defaults.
 Each prints a table and writes JSON under ``results/``; options after the name go to that
-benchmark.
+benchmark. ``learners`` (:mod:`agents.experiments.commands.bench_learners`), the streaming
+regression benchmark of LWPR and I-SSGPR, writes only where ``--out`` says and is not in
+``all``.
 """
 
 from __future__ import annotations
@@ -98,7 +100,13 @@ def _lwpr(argv: Sequence[str]) -> int:
     return importlib.import_module("agents.experiments.commands.bench_lwpr").main(argv)
 
 
+def _learners(argv: Sequence[str]) -> int:
+    return importlib.import_module("agents.experiments.commands.bench_learners").main(argv)
+
+
 BENCHMARKS = {"env": _env, "lwpr": _lwpr, "agents": _agents}
+#: Benchmarks that ``all`` leaves out: they need an explicit ``--out``.
+ON_REQUEST = {"learners": _learners}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -114,11 +122,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"== {name}")
             codes.append(bench([]))
         return max(codes)
-    if what not in BENCHMARKS:
+    known = BENCHMARKS | ON_REQUEST
+    if what not in known:
         print(
             f"crs-gym benchmark: error: unknown benchmark {what!r}; valid: "
-            f"{', '.join([*BENCHMARKS, 'all'])}",
+            f"{', '.join([*known, 'all'])}",
             file=sys.stderr,
         )
         return 2
-    return BENCHMARKS[what](args)
+    return known[what](args)
