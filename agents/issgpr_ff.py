@@ -78,20 +78,13 @@ class ISSGPRFFAgent(LearnedFFAgent[ISSGPR]):
     """``u = u_FF + u_FB`` (3) with ``u_FF = m(x_d) + phi(x_d)^T W`` (I-SSGPR of the map 16)
     and PD (4), ``x_d = (q_d, qd_d, qdd_d)``.
 
-    :param init: ``"rbd"``, ``"gravity"``, ``"mb"``, ``"none"`` or ``"load"`` (module docs).
-    :param kp: proportional gain(s) (V/rad), as FF.
-    :param kd: derivative gain(s) on the velocity error (V s/rad), as FF.
-    :param update_every: control periods per model update (10: 100 Hz, the paper's; 1: every
-        sample).
-    :param cutoff_hz: cutoff of the velocity filter for the training inputs (Hz).
-    :param learn_from_s: time after :meth:`reset` before the first update (s).
+    The options ``init``, ``kp``, ``kd``, ``update_every``, ``cutoff_hz``, ``learn_from_s``,
+    ``model_path`` and ``babble_data`` are :class:`~agents.learned_ff.LearnedFFAgent`'s; its own:
+
     :param issgpr: overrides of :data:`ISSGPR_DEFAULTS` (any :class:`agents.issgpr.ISSGPR`
         setting: ``n_features``, ``lengthscales``, ``signal_std``, ``noise_std``, ``seed``,
         ``forgetting``); with ``init="mb"``, ``n_features`` and ``seed`` configure the fit and
         any other replaces the fitted value; not with ``init="load"``.
-    :param model_path: the model file for ``init="load"``.
-    :param babble_data: the motor-babbling data set for ``init="mb"``, a
-        :class:`agents.babbling.BabblingData` or the path of its ``.npz``.
     """
 
     name = "issgpr-ff"
@@ -110,18 +103,8 @@ class ISSGPRFFAgent(LearnedFFAgent[ISSGPR]):
         model_path: str | None = None,
         babble_data: str | os.PathLike[str] | BabblingData | None = None,
     ) -> None:
-        super().__init__(
-            spec,
-            init=init,
-            kp=kp,
-            kd=kd,
-            update_every=update_every,
-            cutoff_hz=cutoff_hz,
-            learn_from_s=learn_from_s,
-            learner_options=issgpr,
-            model_path=model_path,
-            babble_data=babble_data,
-        )
+        super().__init__(spec, init, kp, kd, update_every, cutoff_hz, learn_from_s, issgpr,
+                         model_path, babble_data)  # fmt: skip
 
     def _new_learner(self, prior: NominalPrior | None, babbling: BabblingData | None) -> ISSGPR:
         valid = sorted(f.name for f in dataclasses.fields(ISSGPRParams))

@@ -37,10 +37,8 @@ Initialisations (option ``init``, paper Sec. 5.3):
         def __init__(self, spec, init="rbd", kp=KP_DEFAULT, kd=KD_DEFAULT, update_every=10,
                      cutoff_hz=CUTOFF_HZ_DEFAULT, learn_from_s=0.0, my=None,
                      model_path=None, babble_data=None):
-            super().__init__(spec, init=init, kp=kp, kd=kd, update_every=update_every,
-                             cutoff_hz=cutoff_hz, learn_from_s=learn_from_s,
-                             learner_options=my, model_path=model_path,
-                             babble_data=babble_data)
+            super().__init__(spec, init, kp, kd, update_every, cutoff_hz, learn_from_s, my,
+                             model_path, babble_data)
 
         def _new_learner(self, prior, babbling):
             return MyLearner(9, 3, prior=None if prior is None else prior.volts,
@@ -194,7 +192,6 @@ class LearnedFFAgent(Agent, Generic[L]):
     def __init__(
         self,
         spec: ControlSpec,
-        *,
         init: str,
         kp: ArrayLike,
         kd: ArrayLike,

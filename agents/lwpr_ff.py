@@ -88,26 +88,16 @@ class LWPRFFAgent(LearnedFFAgent[LWPR]):
     with ``rbd`` and ``gravity`` the nominal prior enters LWPR by Algorithm 1 (a new RF's
     linear model is the prior's value and slopes at its centre).
 
-    :param init: ``"rbd"``, ``"gravity"``, ``"mb"``, ``"none"`` or ``"load"`` (module docs).
-    :param kp: proportional gain(s) (V/rad), as FF.
-    :param kd: derivative gain(s) on the velocity error (V s/rad), as FF.
-    :param update_every: control periods per model update (10: 100 Hz, the paper's; 1: every
-        sample).
-    :param cutoff_hz: cutoff of the velocity filter for the training inputs (Hz).
-    :param learn_from_s: time after :meth:`reset` before the first update (s): 0 learns from
-        the start, through the env's lead-in (the paper does not say); the lead-in's length
-        learns on the cycles only.
+    The options ``init``, ``kp``, ``kd``, ``update_every``, ``cutoff_hz``, ``learn_from_s``,
+    ``model_path`` and ``babble_data`` are :class:`~agents.learned_ff.LearnedFFAgent`'s; its own:
+
     :param prior_derivatives: ``"analytic"`` (Pinocchio) or ``"numeric"`` (eq. 15) slopes of
         the prior for ``rbd`` and ``gravity``.
     :param lwpr: overrides of :data:`LWPR_DEFAULTS` (any :class:`agents.lwpr.LWPRParams`
         field); not with ``init="load"``, whose model keeps its own.
-    :param model_path: the model file for ``init="load"``.
     :param reset_lambda: with ``init="mb"``, set every RF's forgetting factor back to
         ``init_lambda`` after babbling (:meth:`agents.lwpr.LWPR.reset_forgetting`); off by
         default, as the reference library's learner does nothing of the kind.
-    :param babble_data: the motor-babbling data set for ``init="mb"``, a
-        :class:`agents.babbling.BabblingData` or the path of its ``.npz`` (collect one with
-        ``crs-gym babble`` or :func:`agents.experiments.babbling.collect_babbling`).
     """
 
     name = "lwpr-ff"
@@ -131,16 +121,7 @@ class LWPRFFAgent(LearnedFFAgent[LWPR]):
         self.prior_derivatives = prior_derivatives
         self.reset_lambda = reset_lambda
         super().__init__(
-            spec,
-            init=init,
-            kp=kp,
-            kd=kd,
-            update_every=update_every,
-            cutoff_hz=cutoff_hz,
-            learn_from_s=learn_from_s,
-            learner_options=lwpr,
-            model_path=model_path,
-            babble_data=babble_data,
+            spec, init, kp, kd, update_every, cutoff_hz, learn_from_s, lwpr, model_path, babble_data
         )
         if self.reset_lambda:
             self.lwpr.reset_forgetting()

@@ -91,9 +91,8 @@ class RidgeFFAgent(LearnedFFAgent[PriorRidge]):
         model_path: str | None = None,
         babble_data: str | os.PathLike[str] | BabblingData | None = None,
     ) -> None:
-        super().__init__(spec, init=init, kp=kp, kd=kd, update_every=update_every,
-                         cutoff_hz=cutoff_hz, learn_from_s=learn_from_s, learner_options=ridge,
-                         model_path=model_path, babble_data=babble_data)  # fmt: skip
+        super().__init__(spec, init, kp, kd, update_every, cutoff_hz, learn_from_s, ridge,
+                         model_path, babble_data)  # fmt: skip
 
     def _new_learner(self, prior: NominalPrior | None, babbling: BabblingData | None) -> PriorRidge:
         return PriorRidge(9, 3, None if prior is None else prior.volts)

@@ -145,7 +145,7 @@ def ff_points(
     learned-FF agents filter it."""
     env = make_env(env_id, n_cycles, env_kwargs)
     try:
-        base = env.unwrapped
+        base: Any = env.unwrapped  # the A460 env (its reference and payload)
         agent = build_agent("ff", env_id, env_kwargs)
         spec = ControlSpec.from_env(env)
         filt = VelocityFilter(CUTOFF_HZ_DEFAULT, spec.dt, spec.n_joints)
