@@ -278,7 +278,9 @@ def test_the_babbling_model_report_rebuilds_the_runs_mb_exactly(tiny) -> None:
     assert (as_run["first_mm"], as_run["last_mm"]) == (mb[0], mb[-1])
     assert rbd["first_mm"] == recorded["lwpr-rbd_seed0"][0]
     assert reset["lambda_median"] == [0.999] * 3
-    assert all(0.999 < lam < 1.0 for lam in as_run["lambda_median"])
+    # With the library's init_D (25) most RFs of a 300-point babbling set hold only the point
+    # that made them, so the median may stay at init_lambda; it is never below it.
+    assert all(0.999 <= lam < 1.0 for lam in as_run["lambda_median"])
     assert as_run["after_babbling"]["rfs"] == reset["after_babbling"]["rfs"]
     text = report_markdown(rows)
     assert f"{as_run['first_mm']:.2f} / {as_run['last_mm']:.2f}" in text

@@ -118,10 +118,12 @@ def test_at_another_period_the_clock_of_the_conditions_helps() -> None:
 
 
 def test_under_its_training_conditions_the_policy_runs_without_warning() -> None:
-    """And it tracks as the README reports (0.603 deg, 4.03 mm over FF's 1.298 deg)."""
+    """And it tracks as measured: 0.564 deg and 3.82 mm from the encoders over FF's 1.258 deg
+    (0.605 deg and 4.06 mm of the true link state)."""
     residual, messages = _run("residual_ff", FIG8, (("Tc", 8.0),), False)
     conditioned, messages_too = _run("residual_ff", FIG8, (("Tc", 8.0), ("payload_kg", 0.0)), True)
     assert messages == messages_too == ()
-    assert residual.rms_joint_deg_avg == pytest.approx(0.603, abs=0.01)
-    assert residual.rms_task_mm_avg == pytest.approx(4.03, abs=0.05)
+    assert residual.rms_joint_deg_avg == pytest.approx(0.564, abs=0.01)
+    assert residual.rms_task_mm_avg == pytest.approx(3.82, abs=0.05)
+    assert residual.rms_joint_deg_link_avg == pytest.approx(0.605, abs=0.01)
     assert conditioned == residual

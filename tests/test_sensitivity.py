@@ -67,7 +67,13 @@ def _records(swap: bool) -> list[RunRecord]:
         if swap and label in ("ff", "ct"):
             label = "ct" if label == "ff" else "ff"
         cycles = [
-            {"rms_joint_deg": list(j), "rms_task_mm": list(t), "num_rfs": None}
+            {
+                "rms_joint_deg": list(j),
+                "rms_task_mm": list(t),
+                "num_rfs": None,
+                "rms_joint_deg_link": list(j),
+                "rms_task_mm_link": list(t),
+            }
             for j, t in zip(s.joint[0], s.task[0], strict=True)
         ]
         run = {"cycles": cycles, "wall_time_s": 1.0, "termination": None}
