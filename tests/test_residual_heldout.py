@@ -70,10 +70,10 @@ def _held_out(agent: str, condition: str, clock: bool = True) -> CycleMetrics:
 @pytest.mark.parametrize("condition", ["Tc 6 s", "payload 1 kg", "circle"])
 @pytest.mark.parametrize("policy", ["residual_ff", "residual_pd"])
 def test_full_residual_stays_ahead_of_its_base(policy: str, condition: str) -> None:
-    """Measured (avg joint deg, residual vs base): over FF 0.602 vs 1.309 (Tc 6 s), 0.657 vs
-    1.338 (1 kg), 0.921 vs 1.215 (circle); over PD 0.696 vs 2.386, 0.615 vs 2.219, 0.587 vs
-    1.507. Ahead, by about as much as on the training conditions (0.603 vs 1.298 over FF)
-    except over FF on the circle (a quarter of FF's error removed)."""
+    """Measured (avg joint deg from the encoders, residual vs base): over FF 0.561 vs 1.269
+    (Tc 6 s), 0.604 vs 1.291 (1 kg), 0.879 vs 1.177 (circle); over PD 0.647 vs 2.333, 0.551 vs
+    2.155, 0.543 vs 1.455. Ahead, by about as much as on the training conditions (0.564 vs
+    1.258 over FF) except over FF on the circle (a quarter of FF's error removed)."""
     residual, base = _held_out(policy, condition), _held_out(BASE[policy], condition)
     assert residual.rms_joint_deg_avg < 0.8 * base.rms_joint_deg_avg
     assert residual.rms_task_mm_avg < 0.8 * base.rms_task_mm_avg
@@ -81,7 +81,7 @@ def test_full_residual_stays_ahead_of_its_base(policy: str, condition: str) -> N
 
 @pytest.mark.parametrize("condition", ["Tc 6 s", "payload 1 kg", "circle"])
 def test_reference_only_residual_beats_ff_on_the_paper_plant(condition: str) -> None:
-    """Measured: 0.693 vs 1.309 deg at Tc 6 s, 0.734 vs 1.338 under 1 kg, 1.144 vs 1.215 deg
+    """Measured: 0.655 vs 1.269 deg at Tc 6 s, 0.684 vs 1.291 under 1 kg, 1.107 vs 1.177 deg
     on the circle: the feedforward correction it learned carries over on the plant it learned
     it on."""
     residual, ff = _held_out("residual_ff_reference", condition), _held_out("ff", condition)
@@ -90,11 +90,11 @@ def test_reference_only_residual_beats_ff_on_the_paper_plant(condition: str) -> 
 
 
 def test_on_the_ideal_plant_the_reference_only_policy_hurts_and_the_full_one_helps() -> None:
-    """Against the residual, in part: on the ideal plant FF alone tracks at 0.314 deg / 2.63 mm
-    and the reference-only policy at 0.517 / 4.41: the feedforward it learned corrects the paper
+    """Against the residual, in part: on the ideal plant FF alone tracks at 0.297 deg / 2.41 mm
+    and the reference-only policy at 0.512 / 4.30: the feedforward it learned corrects the paper
     plant's friction and dead zone, which the ideal plant lacks. The full policy over FF, which
-    also sees the tracking error, still helps there (0.268 / 2.31), though by 15 % instead of
-    the 54 % it removes on its own plant; the policy over PD beats PD by far (0.232 vs 1.185
+    also sees the tracking error, still helps there (0.255 / 2.19), though by 14 % instead of
+    the 55 % it removes on its own plant; the policy over PD beats PD by far (0.232 vs 1.185
     deg), since most of what it adds is the gravity compensation PD lacks on either plant."""
     ff = _held_out("ff", "ideal plant")
     reference_only = _held_out("residual_ff_reference", "ideal plant")
