@@ -1,16 +1,22 @@
 """Identification of the ``paper`` plant against the paper's fixed-controller measurements.
 
 The only targets are Table 1's six numbers: the RMS joint error (deg) of FF and of CT per joint
-on the figure-8 at Tc = 8 s (FF 1.75 / 0.88 / 1.51, CT 1.82 / 1.05 / 1.78). A handful of
-physically bounded parameters (:func:`parameters`: the friction and dead-zone levels and the
-per-joint position gains) are fitted with CMA-ES (Hansen's ``cma``) from the ``literature``
-preset, the population's runs in parallel processes. Table 2, Figs. 2-3 and the learning claims
-are held out: nothing here reads them. The controllers' nominal model stays as it is.
+on the figure-8 at Tc = 8 s (FF 1.75 / 0.88 / 1.51, CT 1.82 / 1.05 / 1.78), from the encoders.
+A handful of physically bounded parameters and the per-joint position gains are fitted with
+CMA-ES (Hansen's ``cma``) from the ``literature`` preset, the population's runs in parallel
+processes. Table 2, Figs. 2-3 and the learning claims are held out: nothing here reads them.
+The controllers' nominal model stays as it is.
 
-The other effects of the preset (compliance, LuGre, ripple, delay, amplifier, thermal drift)
-and the velocity gain are not fitted: at Tc = 8 s each moves Table 1's numbers by a few percent
-at most, so Table 1 cannot identify them; :func:`calibrate` measures each :data:`UNFITTED`
-change at the fitted point for the report.
+Which parameters are free is an :class:`Identification` (:data:`IDENTIFICATIONS`): ``friction``
+(link-side Coulomb friction, dead zone and loss; the shipped ``paper`` preset is its fit) or one
+of the alternatives of the identifiability map (:mod:`agents.experiments.paper.identifiability`),
+in some of which effects a ``(q, q̇, q̈)`` map cannot represent (LuGre's presliding memory, the
+flexspline's elastic mode, the amplifier's lag) carry part of Table 1. Every bound lies in the
+typical range the ``literature`` preset documents for its parameter.
+
+Effects not fitted stay at the base preset's values; :func:`calibrate` measures each
+:data:`UNFITTED` change at the fitted point for the report, which shows how much of Table 1
+each effect carries.
 """
 
 from __future__ import annotations
@@ -42,17 +48,31 @@ TARGETS: dict[str, tuple[float, float, float]] = {
 KD = 4.0
 #: Cost of a run that ends early (a joint limit or overspeed): far above any finished run's.
 FAILED_COST = 1e3
+JOINTS = ("waist", "shoulder", "elbow")
 
 
 @dataclass(frozen=True)
 class Bound:
-    """One fitted parameter: its name, bounds and unit, and what it is."""
+    """One fitted parameter: its name, bounds and unit, what it is, and what it sets."""
 
     name: str
     low: float
     high: float
     unit: str
     meaning: str
+    #: the plant parameter it sets (:data:`crs_gym.drivetrain.PARAMS`); None: a PD gain.
+    parameter: str | None = None
+    #: the joint it sets (0-based); None: one value for every joint.
+    joint: int | None = None
+
+
+def _per_joint(parameter: str, low: float, high: float, unit: str, meaning: str) -> list[Bound]:
+    return [Bound(f"{parameter}_{j + 1}", low, high, unit, f"{meaning}, {name}", parameter, j)
+            for j, name in enumerate(JOINTS)]  # fmt: skip
+
+
+def _all_joints(parameter: str, low: float, high: float, unit: str, meaning: str) -> Bound:
+    return Bound(parameter, low, high, unit, f"{meaning}, all joints", parameter)
 
 
 #: The upper bound of the fitted gains (V/rad) by default; with the drive's 4 N m/V and the
@@ -63,29 +83,19 @@ KP_MAX = 800.0
 KP_MIN = 25.0
 
 
-def parameters(kp_max: float = KP_MAX) -> tuple[Bound, ...]:
-    """The fitted parameters (8): friction, dead zone and loss each within the typical range
-    the ``literature`` preset documents, and the per-joint gains within ``[25, kp_max]`` V/rad.
+def gain_bounds(kp_max: float = KP_MAX) -> list[Bound]:
+    """The per-joint position gains within ``[25, kp_max]`` V/rad, free in every identification
+    (the paper does not state its gains).
 
     :raises ValueError: for a ``kp_max`` not above the lower bound.
     """
     if not (isinstance(kp_max, int | float) and KP_MIN < kp_max < np.inf):
         raise ValueError(f"kp_max={kp_max!r} must be a finite gain above {KP_MIN:g} V/rad")
-    kp = [Bound(f"kp_{j}", KP_MIN, float(kp_max), "V/rad",
-                f"position gain of FF's and CT's PD, {name}")
-          for j, name in ((1, "waist"), (2, "shoulder"), (3, "elbow"))]  # fmt: skip
-    return (
-        Bound("joint_coulomb_1", 0.0, 10.0, "N m", "link-side Coulomb friction, waist"),
-        Bound("joint_coulomb_2", 0.0, 10.0, "N m", "link-side Coulomb friction, shoulder"),
-        Bound("joint_coulomb_3", 0.0, 10.0, "N m", "link-side Coulomb friction, elbow"),
-        Bound("brush_drop", 0.3, 2.0, "V", "brush drop / amplifier dead zone, all joints"),
-        Bound("load_loss", 0.1, 0.4, "-", "transmission loss (1 - efficiency), all joints"),
-        *kp,
-    )
+    return [Bound(f"kp_{j + 1}", KP_MIN, float(kp_max), "V/rad",
+                  f"position gain of FF's and CT's PD, {name}")
+            for j, name in enumerate(JOINTS)]  # fmt: skip
 
 
-#: The default fitted parameters (:func:`parameters` with :data:`KP_MAX`).
-PARAMETERS: tuple[Bound, ...] = parameters()
 #: The effects not fitted, each switched off (or the gain changed) in turn at the fitted point
 #: (:attr:`Calibration.sensitivity`): label -> plant override or ``kd`` change.
 UNFITTED: dict[str, dict[str, Any]] = {
@@ -94,9 +104,150 @@ UNFITTED: dict[str, dict[str, Any]] = {
     "tanh Coulomb instead of LuGre": {"lugre_sigma0": 0.0},
     "no wave-generator ripple": {"ripple_amplitude": 0.0},
     "ideal amplifier (no lag, no gain error)": {"amp_bandwidth": 0.0, "gain_error": 0.0},
+    "no amplifier lag": {"amp_bandwidth": 0.0},
     "no thermal drift": {"temp_coeff": 0.0},
     "kd 10 instead of 4 V s/rad": {"kd": 10.0},
 }
+
+
+@dataclass(frozen=True)
+class Identification:
+    """One choice of free effects for the fit to Table 1.
+
+    :param name: file-safe name (``presliding``).
+    :param meaning: which effects carry Table 1, and whether a ``(q, q̇, q̈)`` map can represent
+        them.
+    :param effects: the plant parameters fitted (:meth:`bounds` adds the gains); a per-joint
+        parameter is bounded on all three joints.
+    :param memory: the :data:`UNFITTED` label that switches off the part of this
+        identification a ``(q, q̇, q̈)`` map cannot represent ("" if none): the report's row for
+        it is that part's share of Table 1.
+    :raises ValueError: for an effect without a plant parameter, a per-joint parameter not
+        bounded on every joint, or an unknown ``memory``.
+    """
+
+    name: str
+    meaning: str
+    effects: tuple[Bound, ...]
+    memory: str = ""
+
+    def __post_init__(self) -> None:
+        joints: dict[str, set[int | None]] = {}
+        for b in self.effects:
+            if b.parameter is None:
+                raise ValueError(f"{self.name}: effect {b.name} names no plant parameter")
+            joints.setdefault(b.parameter, set()).add(b.joint)
+        for parameter, js in joints.items():
+            if js != {None} and js != {0, 1, 2}:
+                raise ValueError(f"{self.name}: {parameter} must be bounded as one value or "
+                                 f"on joints 0, 1, 2, not {sorted(map(str, js))}")  # fmt: skip
+        if self.memory and self.memory not in UNFITTED:
+            raise ValueError(f"{self.name}: memory={self.memory!r} is not one of {list(UNFITTED)}")
+
+    def bounds(self, kp_max: float = KP_MAX) -> tuple[Bound, ...]:
+        """The fitted parameters: :attr:`effects`, then the gains (:func:`gain_bounds`)."""
+        return (*self.effects, *gain_bounds(kp_max))
+
+    @property
+    def parameters(self) -> tuple[str, ...]:
+        """The plant parameters fitted, in order."""
+        return tuple(dict.fromkeys(str(b.parameter) for b in self.effects))
+
+
+_DEAD_ZONE = _all_joints("brush_drop", 0.3, 2.0, "V", "brush drop / amplifier dead zone")
+_LOSS = _all_joints("load_loss", 0.1, 0.4, "-", "transmission loss (1 - efficiency)")
+_COULOMB = tuple(_per_joint("joint_coulomb", 0.0, 10.0, "N m", "link-side Coulomb friction"))
+
+#: The identifications, the shipped preset's first. Every bound is the ``literature`` preset's
+#: typical range of its parameter or inside it (a test checks it); the gains are free in each.
+#: Written before any held-out run of the alternatives.
+IDENTIFICATIONS: dict[str, Identification] = {
+    i.name: i
+    for i in (
+        Identification(
+            "friction",
+            "link-side Coulomb friction per joint, dead zone and loss (the shipped paper "
+            "preset): functions of the velocity and the torque, which a (q, q̇, q̈) map can "
+            "represent",
+            (*_COULOMB, _DEAD_ZONE, _LOSS),
+        ),
+        Identification(
+            "link-friction",
+            "link-side Coulomb friction per joint alone, dead zone and loss at the literature "
+            "values: a function of the velocity",
+            _COULOMB,
+        ),
+        Identification(
+            "presliding",
+            "LuGre friction at the motor, no link-side Coulomb: its bristle state is a "
+            "presliding memory a (q, q̇, q̈) map cannot represent",
+            (
+                _all_joints(
+                    "lugre_sigma0", 3.0, 300.0, "N m/rad (motor)", "LuGre bristle stiffness"
+                ),
+                # sigma1 up to 0.04, not the typical 0.08: above 0.05 the 1 ms step is unstable
+                _all_joints(
+                    "lugre_sigma1", 0.005, 0.04, "N m s/rad (motor)", "LuGre bristle damping"
+                ),
+                _all_joints("stiction", 0.03, 0.06, "N m (motor)", "break-away friction"),
+                _all_joints("stribeck_speed", 1.0, 50.0, "rad/s (motor)", "Stribeck speed"),
+                _DEAD_ZONE,
+                _LOSS,
+            ),
+            memory="tanh Coulomb instead of LuGre",
+        ),
+        Identification(
+            "compliance",
+            "the flexspline's stiffness per joint and its damping, no link-side Coulomb: the "
+            "elastic mode's state is one a (q, q̇, q̈) map of the motor side cannot represent",
+            (
+                *_per_joint("stiffness", 3000.0, 40000.0, "N m/rad", "flexspline stiffness"),
+                _all_joints("damping", 0.5, 30.0, "N m s/rad", "flexspline damping"),
+                _DEAD_ZONE,
+                _LOSS,
+            ),
+            memory="rigid joints (stiffness 0)",
+        ),
+        Identification(
+            "amplifier",
+            "the servo amplifiers' gain error per joint and bandwidth, no link-side Coulomb: "
+            "the amplifier's lag is a state a (q, q̇, q̈) map cannot represent",
+            (
+                *_per_joint("gain_error", -0.1, 0.1, "-", "amplifier gain error"),
+                _all_joints("amp_bandwidth", 100.0, 3000.0, "Hz", "amplifier bandwidth"),
+                _DEAD_ZONE,
+                _LOSS,
+            ),
+            memory="no amplifier lag",
+        ),
+    )
+}
+#: The identification of the shipped ``paper`` preset.
+DEFAULT_IDENTIFICATION = "friction"
+
+
+def identification(name: str) -> Identification:
+    """The :data:`IDENTIFICATIONS` entry ``name``.
+
+    :raises ValueError: for an unknown name, listing the known ones.
+    """
+    if name not in IDENTIFICATIONS:
+        raise ValueError(f"identification={name!r} must be one of {list(IDENTIFICATIONS)}")
+    return IDENTIFICATIONS[name]
+
+
+def parameters(kp_max: float = KP_MAX, name: str = DEFAULT_IDENTIFICATION) -> tuple[Bound, ...]:
+    """The fitted parameters of identification ``name`` (default ``friction``: link-side
+    friction, dead zone and loss within the typical ranges the ``literature`` preset documents,
+    and the per-joint gains within ``[25, kp_max]`` V/rad).
+
+    :raises ValueError: for a ``kp_max`` not above the lower bound, or an unknown name.
+    """
+    return identification(name).bounds(kp_max)
+
+
+#: The default fitted parameters (:func:`parameters` with :data:`KP_MAX`).
+PARAMETERS: tuple[Bound, ...] = parameters()
 
 
 def physical(
@@ -109,14 +260,18 @@ def physical(
     return {b.name: b.low + u * (b.high - b.low) for b, u in zip(bounds, unit, strict=True)}
 
 
-def plant_of(values: dict[str, float]) -> dict[str, Any]:
-    """The plant mapping (``base`` :data:`BASE_PRESET`) for fitted ``values`` (:func:`physical`)."""
-    return {
-        "base": BASE_PRESET,
-        "joint_coulomb": [values[f"joint_coulomb_{j}"] for j in (1, 2, 3)],
-        "brush_drop": values["brush_drop"],
-        "load_loss": values["load_loss"],
-    }
+def plant_of(values: dict[str, float], bounds: tuple[Bound, ...] = PARAMETERS) -> dict[str, Any]:
+    """The plant mapping (``base`` :data:`BASE_PRESET`) for fitted ``values`` (:func:`physical`
+    of ``bounds``): each plant parameter one number, or a list per joint."""
+    plant: dict[str, Any] = {"base": BASE_PRESET}
+    for b in bounds:
+        if b.parameter is None:
+            continue
+        if b.joint is None:
+            plant[b.parameter] = values[b.name]
+        else:
+            plant.setdefault(b.parameter, [0.0] * len(JOINTS))[b.joint] = values[b.name]
+    return plant
 
 
 def gains_of(values: dict[str, float]) -> dict[str, list[float]]:
@@ -126,18 +281,22 @@ def gains_of(values: dict[str, float]) -> dict[str, list[float]]:
 
 
 def measure(
-    values: dict[str, float], seed: int = 0, change: dict[str, Any] | None = None
+    values: dict[str, float],
+    seed: int = 0,
+    change: dict[str, Any] | None = None,
+    bounds: tuple[Bound, ...] = PARAMETERS,
 ) -> dict[str, list[float] | None]:
-    """RMS joint error (deg) per joint of FF and CT on the fitted plant, one cycle each; None
-    for a run that terminated.
+    """RMS joint error (deg, from the encoders) per joint of FF and CT on the fitted plant, one
+    cycle each; None for a run that terminated.
 
     :param change: plant parameters to override, and/or ``kd`` (an :data:`UNFITTED` entry).
+    :param bounds: what ``values`` are (:func:`parameters`).
     """
     change = dict(change or {})
     gains = gains_of(values)
     if "kd" in change:
         gains["kd"] = [float(change.pop("kd"))] * 3
-    kwargs = {"plant": {**plant_of(values), **change}}
+    kwargs = {"plant": {**plant_of(values, bounds), **change}}
     spec = ControlSpec(dt=1e-3, v_max=np.full(3, 32.0))  # the env's period and supply
     out: dict[str, list[float] | None] = {}
     for name in TARGETS:
@@ -160,17 +319,20 @@ def cost_of(rms: dict[str, list[float] | None]) -> float:
 
 def cost(x: Sequence[float], bounds: tuple[Bound, ...] = PARAMETERS) -> float:
     """:func:`cost_of` at unit-cube point ``x`` of ``bounds``."""
-    return cost_of(measure(physical(x, bounds)))
+    return cost_of(measure(physical(x, bounds), bounds=bounds))
 
 
-def _measure_change(args: tuple[dict[str, float], dict[str, Any]]) -> dict[str, list[float] | None]:
-    return measure(args[0], change=args[1])
+def _measure_change(
+    args: tuple[dict[str, float], dict[str, Any], tuple[Bound, ...]],
+) -> dict[str, list[float] | None]:
+    return measure(args[0], change=args[1], bounds=args[2])
 
 
 @dataclass
 class Calibration:
     """The fit: best values, their cost, the measured errors there, the cost per generation,
-    and the errors with each :data:`UNFITTED` change at the best values."""
+    and the errors with each :data:`UNFITTED` change at the best values, for identification
+    ``identification`` (:data:`IDENTIFICATIONS`) with ``bounds``."""
 
     values: dict[str, float]
     cost: float
@@ -179,6 +341,7 @@ class Calibration:
     evaluations: int
     sensitivity: dict[str, dict[str, list[float] | None]]
     bounds: tuple[Bound, ...] = PARAMETERS
+    identification: str = DEFAULT_IDENTIFICATION
 
 
 def calibrate(
@@ -188,16 +351,18 @@ def calibrate(
     workers: int = 2,
     report: Callable[[int, float], None] | None = None,
     kp_max: float = KP_MAX,
+    identification: str = DEFAULT_IDENTIFICATION,
 ) -> Calibration:
-    """Fit :func:`parameters` to :data:`TARGETS` with CMA-ES from the middle of the bounds,
-    then measure each :data:`UNFITTED` change at the best point.
+    """Fit :func:`parameters` of ``identification`` to :data:`TARGETS` with CMA-ES from the
+    middle of the bounds, then measure each :data:`UNFITTED` change at the best point.
 
     :param generations: CMA-ES iterations.
     :param popsize: candidates per generation, evaluated ``workers`` at a time in processes.
     :param seed: CMA-ES's seed (the runs themselves use encoder-noise seed 0).
     :param report: called after each generation with its index and the best cost so far.
     :param kp_max: the gains' upper bound (V/rad).
-    :raises ValueError: for a count below 1.
+    :param identification: which effects are free (:data:`IDENTIFICATIONS`).
+    :raises ValueError: for a count below 1 or an unknown identification.
     :raises RuntimeError: if no candidate had a finite cost.
     """
     cma = require("cma", "crs-gym calibrate")
@@ -205,7 +370,7 @@ def calibrate(
     for name, value in (("generations", generations), ("popsize", popsize), ("workers", workers)):
         if not (isinstance(value, int) and value >= 1):
             raise ValueError(f"{name}={value!r} must be an int >= 1")
-    bounds = parameters(kp_max)
+    bounds = parameters(kp_max, identification)
     es = cma.CMAEvolutionStrategy(
         [0.5] * len(bounds),
         0.25,
@@ -231,21 +396,23 @@ def calibrate(
             )
         values = physical(best_x, bounds)
         changes = [{}, *UNFITTED.values()]
-        measured = list(pool.map(_measure_change, [(values, c) for c in changes]))
+        measured = list(pool.map(_measure_change, [(values, c, bounds) for c in changes]))
     sensitivity = dict(zip(UNFITTED, measured[1:], strict=True))
     evaluations = generations * popsize
-    return Calibration(values, best_f, measured[0], history, evaluations, sensitivity, bounds)
+    return Calibration(
+        values, best_f, measured[0], history, evaluations, sensitivity, bounds, identification
+    )
 
 
 def preset_document(cal: Calibration) -> dict[str, Any]:
     """The fitted plant in the preset format, every number with its origin, and the PD gains
     chosen with it (``gains``: read by the experiments, never by the controllers)."""
     doc = read_plant_file(preset_path(BASE_PRESET))
-    fitted = plant_of(cal.values)
+    fitted = plant_of(cal.values, cal.bounds)
     bounds = {b.name: b for b in cal.bounds}
-    for key in ("joint_coulomb", "brush_drop", "load_loss"):
-        b = bounds["joint_coulomb_1" if key == "joint_coulomb" else key]
-        what = "joint_coulomb_1..3" if key == "joint_coulomb" else key
+    for key in identification(cal.identification).parameters:
+        b = next(b for b in cal.bounds if b.parameter == key)
+        what = key if b.joint is None else f"{key}_1..3"
         doc["parameters"][key] = {
             **doc["parameters"][key],
             "value": fitted[key],
@@ -268,12 +435,18 @@ def preset_document(cal: Calibration) -> dict[str, Any]:
         "evaluations": cal.evaluations,
         "unit": "deg, RMS joint error of one figure-8 cycle at Tc 8 s, seed 0",
     }
-    doc["name"] = "paper"
+    ident = identification(cal.identification)
+    doc["name"] = "paper" if ident.name == DEFAULT_IDENTIFICATION else f"paper-{ident.name}"
     doc["calibrated"] = True
+    doc["identification"] = {
+        "name": ident.name,
+        "meaning": ident.meaning,
+        "free_parameters": [b.name for b in cal.bounds],
+    }
     doc["description"] = (
-        "The literature preset with link-side friction, brush drop / dead zone and transmission "
-        "loss fitted, with FF's and CT's per-joint position gains, to Table 1 (FF and CT joint "
-        "RMS, figure-8, Tc 8 s) by crs-gym calibrate (cost "
+        f"The literature preset with {', '.join(ident.parameters)} fitted, with FF's and CT's "
+        "per-joint position gains, to Table 1 (FF and CT joint RMS from the encoders, "
+        f"figure-8, Tc 8 s) by crs-gym calibrate --identification {ident.name} (cost "
         f"{cal.cost:.4f}, {cal.evaluations} evaluations). Table 2 and Figs. 2-3 held out. "
         "Per-joint values are [waist, shoulder, elbow]; motor-side quantities are at the motor "
         "shaft (before the 100:1 gear)."
@@ -298,6 +471,8 @@ def report_markdown(cal: Calibration) -> str:
     sensitivity to what was not fitted."""
     lines = [
         "# Calibration of the paper plant against Table 1",
+        "",
+        f"Identification `{cal.identification}`: {identification(cal.identification).meaning}.",
         "",
         f"CMA-ES from the {BASE_PRESET} preset, {cal.evaluations} evaluations; cost (sum of "
         f"squared relative residuals) {cal.cost:.4f}. Best cost per generation: "
@@ -326,6 +501,11 @@ def report_markdown(cal: Calibration) -> str:
         "| change | FF 1 | FF 2 | FF 3 | CT 1 | CT 2 | CT 3 |",
         "|---|---|---|---|---|---|---|",
     ]
+    memory = identification(cal.identification).memory
     for label, changed in cal.sensitivity.items():
-        lines.append(f"| {label} | {_rows(changed, cal.rms)} |")
+        name = f"**{label}**" if label == memory else label
+        lines.append(f"| {name} | {_rows(changed, cal.rms)} |")
+    if memory:
+        lines += ["", "In bold: the change that removes what a (q, q̇, q̈) map cannot represent "
+                  "in this identification; its row is that part's share of Table 1."]  # fmt: skip
     return "\n".join(lines) + "\n"

@@ -1,12 +1,13 @@
 """Fit the paper plant's friction, dead zone, transmission loss and PD gains to Table 1.
 
-``crs-gym calibrate [--generations G] [--popsize P] [--workers W] [--kp-max KP]
-[--out-plant JSON] [--out-report MD]``: CMA-ES on Table 1's six FF/CT joint errors only
-(:mod:`agents.experiments.calibrate`), from the ``literature`` preset; writes the fitted plant
-as a preset file with the gains chosen with it (load it with ``gym.make(id, plant=PATH)``; the
-shipped ``paper`` preset, ``crs_gym/data/plants/paper.json``, is such a file) and a report of
-each fitted value, its bound, the residual on each target and Table 1's sensitivity to what
-was not fitted.
+``crs-gym calibrate [--identification NAME] [--generations G] [--popsize P] [--workers W]
+[--kp-max KP] [--out-plant JSON] [--out-report MD]``: CMA-ES on Table 1's six FF/CT joint
+errors only (:mod:`agents.experiments.calibrate`), from the ``literature`` preset, with the
+effects of one identification free (default ``friction``, the shipped ``paper`` preset's);
+writes the fitted plant as a preset file with the gains chosen with it (load it with
+``gym.make(id, plant=PATH)``; the shipped ``paper`` preset, ``crs_gym/data/plants/paper.json``,
+is such a file) and a report of each fitted value, its bound, the residual on each target and
+Table 1's sensitivity to what was not fitted.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from agents.optional import require
 def _handle(args: argparse.Namespace) -> int:
     from agents.experiments import calibrate as cal
 
+    cal.identification(args.identification)  # an unknown name fails before any work
     plant_path = check_output_path(args.out_plant)
     report_path = check_output_path(args.out_report)
     require("cma", "crs-gym calibrate")  # before the progress bar: no half-started run
@@ -37,7 +39,13 @@ def _handle(args: argparse.Namespace) -> int:
 
     try:
         result = cal.calibrate(
-            args.generations, args.popsize, args.seed, args.workers, progress, args.kp_max
+            args.generations,
+            args.popsize,
+            args.seed,
+            args.workers,
+            progress,
+            args.kp_max,
+            args.identification,
         )
     finally:
         bar.close()
@@ -55,6 +63,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--workers", type=int, default=2, help="parallel evaluation processes")
     parser.add_argument("--seed", type=int, default=0, help="CMA-ES seed")
     parser.add_argument("--kp-max", type=float, default=800.0, help="gains' upper bound (V/rad)")
+    parser.add_argument(
+        "--identification",
+        default="friction",
+        help="which effects are free: friction (the paper preset's), link-friction, "
+        "presliding, compliance or amplifier (agents.experiments.calibrate.IDENTIFICATIONS)",
+    )
     parser.add_argument("--out-plant", type=Path, default=Path("results/calibration/plant.json"))
     parser.add_argument("--out-report", type=Path, default=Path("results/calibration/report.md"))
     return parser
