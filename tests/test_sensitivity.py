@@ -10,16 +10,18 @@ import numpy as np
 import pytest
 
 from agents.experiments.commands.sensitivity import main
+from agents.experiments.paper.claims import claims
 from agents.experiments.paper.runs import Settings
 from agents.experiments.paper.sensitivity import (
     VARIANTS,
     Variant,
-    claims_by_variant,
     flips,
+    member_series,
     run_sensitivity,
     sensitivity_figure,
     sensitivity_plan,
     sensitivity_table,
+    table1_residuals,
     variant_settings,
 )
 from agents.experiments.runspec import RunSpec
@@ -85,7 +87,7 @@ def test_claims_are_checked_per_variant_and_the_outputs_show_the_flips(tmp_path)
     records = _records(False) + _records(True)
     labels = [r.spec.label.split("~")[1] for r in _records(False)]
     members = {n: [(label, f"{n}~{label}") for label in labels] for n in ("a", "b")}
-    checked = claims_by_variant(records, members)
+    checked = {n: claims(s) for n, s in member_series(records, members).items()}
     assert all(c.holds for c in checked["a"])  # the paper's numbers: every claim
     failed = [c.claim for c in checked["b"] if not c.holds]
     assert failed and all("FF" in c or "CT" in c for c in failed), failed
@@ -96,6 +98,24 @@ def test_claims_are_checked_per_variant_and_the_outputs_show_the_flips(tmp_path)
     assert "**no** -" in table
     png = sensitivity_figure(checked, variants, tmp_path / "s.png")
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_grid_says_which_variant_leaves_table1() -> None:
+    labels = [r.spec.label.split("~")[1] for r in _records(False)]
+    members = {n: [(label, f"{n}~{label}") for label in labels] for n in ("a", "b")}
+    series = member_series(_records(False) + _records(True), members)
+    assert table1_residuals(series["a"]) == pytest.approx([0.0] * 6)  # the paper's own numbers
+    swapped = table1_residuals(series["b"])  # FF's errors are CT's: FF 2 is 1.05 / 0.88 - 1
+    assert swapped[1] == pytest.approx(1.05 / 0.88 - 1) and swapped[4] == pytest.approx(
+        0.88 / 1.05 - 1
+    )
+    checked = {n: claims(s) for n, s in series.items()}
+    table1 = {n: table1_residuals(s) for n, s in series.items()}
+    variants = [Variant("a", "baseline", "x"), Variant("b", "task", "y")]
+    rows = sensitivity_table(checked, variants, table1).rows
+    assert rows[0][1:] == ["+0% (fits)", "**+19% (leaves Table 1)**"]
+    assert rows[0][0].startswith("Table 1: the largest of the six residuals")
+    assert len(rows) == len(checked["a"]) + 2
 
 
 def test_the_command_rejects_unknown_variants_and_bad_outputs(tmp_path, capsys) -> None:

@@ -25,6 +25,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "sweep": ("sweep", "run a grid of runs on a local pool or Ray; plot and export the results"),
     "calibrate": ("calibrate", "fit the paper plant to Table 1 (FF and CT joint errors)"),
     "sensitivity": ("sensitivity", "the claims re-checked with one choice changed at a time"),
+    "identifiability": ("identifiability", "the held-out claims on plants that each fit Table 1"),
 }
 
 

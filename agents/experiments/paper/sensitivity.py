@@ -14,7 +14,7 @@ from the arm and which from an unstated choice. The defaults themselves stay as 
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -25,8 +25,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from agents.experiments.paper import paper_numbers as paper
 from agents.experiments.paper.claims import Claim, claims
-from agents.experiments.paper.records import collect
+from agents.experiments.paper.records import Series, collect
 from agents.experiments.paper.runs import Settings, plan
 from agents.experiments.paper.tables import Table
 from agents.experiments.plotting import OKABE_ITO, save_figure
@@ -36,6 +37,9 @@ from crs_gym.presets import PRESETS
 
 #: Separates a variant's name from a run's label in the sweep (``tc-6~lwpr-rbd``).
 SEP = "~"
+#: How far from the paper's Table 1 a plant may be and still fit it: each of the six errors
+#: within this relative distance (the identifiability map's criterion too).
+TABLE1_WITHIN = 0.15
 
 
 @dataclass(frozen=True)
@@ -167,41 +171,49 @@ def sensitivity_plan(base: Settings, variants: Sequence[Variant] = VARIANTS) -> 
     """Every run of every variant (no payload, residual or learner-comparison runs, no
     traces), each distinct run once."""
     names = [v.name for v in variants]
-    if len(set(names)) != len(names) or any(SEP in n for n in names):
-        raise ValueError(f"variant names must be distinct and free of {SEP!r}: {names}")
+    if len(set(names)) != len(names):
+        raise ValueError(f"variant names must be distinct: {names}")
+    return study_plan({v.name: variant_settings(base, v) for v in variants})
+
+
+def study_plan(settings: dict[str, Settings]) -> SensitivityPlan:
+    """Every run of the reproduction under each named settings (no payload, residual or
+    learner-comparison runs, no traces), each distinct run once: the runs the claims need.
+
+    :raises ValueError: for a name holding :data:`SEP`.
+    """
+    if any(SEP in n for n in settings):
+        raise ValueError(f"variant names must be free of {SEP!r}: {list(settings)}")
     specs: list[RunSpec] = []
     members: dict[str, list[tuple[str, str]]] = {}
     first: dict[str, str] = {}  # digest of a run's description -> its sweep label
-    for variant in variants:
-        members[variant.name] = []
-        for spec in plan(replace(variant_settings(base, variant), learners=False)):
+    for name, chosen in settings.items():
+        members[name] = []
+        for spec in plan(replace(chosen, learners=False)):
             if spec.label.endswith("-payload"):
                 continue
             spec = replace(spec, trace_cycles=())
             key = digest(spec.description())
             if key not in first:
-                first[key] = f"{variant.name}{SEP}{spec.label}"
+                first[key] = f"{name}{SEP}{spec.label}"
                 specs.append(replace(spec, label=first[key]))
-            members[variant.name].append((spec.label, first[key]))
+            members[name].append((spec.label, first[key]))
     return SensitivityPlan(specs, members)
 
 
-def claims_by_variant(
+def member_series(
     records: list[RunRecord], members: dict[str, list[tuple[str, str]]]
-) -> dict[str, list[Claim]]:
-    """The claims checked on each variant's runs (``members`` of a :class:`SensitivityPlan`)."""
+) -> dict[str, dict[str, Series]]:
+    """Each variant's runs as arrays under their own run labels (``members`` of a
+    :class:`SensitivityPlan`)."""
     by_label: dict[str, list[RunRecord]] = defaultdict(list)
     for record in records:
         by_label[record.spec.label].append(record)
-    checked = {}
-    for name, runs in members.items():
-        group = [
-            replace(r, spec=replace(r.spec, label=label))
-            for label, sweep_label in runs
-            for r in by_label[sweep_label]
-        ]
-        checked[name] = claims(collect(group))
-    return checked
+    return {
+        name: collect([replace(r, spec=replace(r.spec, label=label))
+                       for label, sweep_label in runs for r in by_label[sweep_label]])
+        for name, runs in members.items()
+    }  # fmt: skip
 
 
 def _cell(c: Claim) -> str:
@@ -209,11 +221,46 @@ def _cell(c: Claim) -> str:
     return ("yes " if c.holds else "**no** ") + f"{c.margin:+.3g}{unit}"
 
 
-def sensitivity_table(checked: dict[str, list[Claim]], variants: Sequence[Variant]) -> Table:
-    """Claims as rows, variants as columns: ``yes +0.12 deg`` / ``**no** -0.05 mm``."""
-    names = [v.name for v in variants if v.name in checked]
+def sensitivity_table(
+    checked: dict[str, list[Claim]],
+    variants: Sequence[Variant],
+    table1: Mapping[str, Sequence[float]] | None = None,
+) -> Table:
+    """Claims as rows, variants as columns: ``yes +0.12 deg`` / ``**no** -0.05 mm``; with
+    ``table1``, whether each variant still fits Table 1 (:func:`claims_grid`)."""
+    return claims_grid(checked, [v.name for v in variants if v.name in checked], table1)
+
+
+def table1_residuals(series: dict[str, Series]) -> list[float]:
+    """Relative residuals of a study's own Table 1 on the paper's: FF then CT, joints 1-3, each
+    the fixed run's encoder joint error averaged over its cycles and seeds."""
+    return [float(series[k].joint[:, :, j].mean()) / paper.TABLE1[k][j] - 1.0
+            for k in ("ff", "ct") for j in range(3)]  # fmt: skip
+
+
+def _table1_cell(residuals: Sequence[float]) -> str:
+    worst = max(residuals, key=abs)
+    if abs(worst) <= TABLE1_WITHIN:
+        return f"{worst:+.0%} (fits)"
+    return f"**{worst:+.0%} (leaves Table 1)**"
+
+
+def claims_grid(
+    checked: dict[str, list[Claim]],
+    names: Sequence[str],
+    table1: Mapping[str, Sequence[float]] | None = None,
+) -> Table:
+    """Claims as rows, ``names`` (keys of ``checked``) as columns, each cell ``yes +0.12 deg``
+    or ``**no** -0.05 mm``, and a last row counting the claims that hold.
+
+    :param table1: name -> :func:`table1_residuals`; adds a first row with the largest of the
+        six, marked where it is beyond :data:`TABLE1_WITHIN` (the variant leaves Table 1).
+    """
     first = checked[names[0]]
     rows = []
+    if table1 is not None:
+        label = f"Table 1: the largest of the six residuals (fits: within ±{TABLE1_WITHIN:.0%})"
+        rows.append([label, *(_table1_cell(table1[n]) for n in names)])
     for i, c in enumerate(first):
         rows.append([c.claim, *(_cell(checked[n][i]) for n in names)])
     held = [str(sum(c.holds for c in checked[n])) for n in names]
@@ -241,7 +288,20 @@ def sensitivity_figure(
 ) -> Path:
     """Claim x variant grid: blue holds, orange (and ✗) fails, the margin written in each cell
     (its unit is the claim's: deg, mm or a ratio)."""
-    names = [v.name for v in variants if v.name in checked]
+    return claims_figure(
+        checked,
+        [v.name for v in variants if v.name in checked],
+        path,
+        "the one choice changed (variant)",
+        "Claims (rows) under one change each (columns)",
+    )
+
+
+def claims_figure(
+    checked: dict[str, list[Claim]], names: Sequence[str], path: Path, xlabel: str, title: str
+) -> Path:
+    """Claim x ``names`` grid (keys of ``checked``): blue holds, orange (and ✗) fails, the
+    margin in each cell in the claim's unit; ``title`` is followed by the colour key."""
     first = checked[names[0]]
     holds = np.array([[checked[n][i].holds for n in names] for i in range(len(first))])
     fig, ax = plt.subplots(figsize=(6.0 + 0.55 * len(names), 1.6 + 0.34 * len(first)))
@@ -256,9 +316,8 @@ def sensitivity_figure(
     ax.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=7)
     labels = [c.claim if len(c.claim) < 70 else c.claim[:67] + "..." for c in first]
     ax.set_yticks(range(len(first)), labels, fontsize=7)
-    ax.set_xlabel("the one choice changed (variant)", fontsize=8)
-    ax.set_title("Claims (rows) under one change each (columns): blue holds, orange (✗) "
-                 "fails; margin in the claim's unit", fontsize=8)  # fmt: skip
+    ax.set_xlabel(xlabel, fontsize=8)
+    ax.set_title(f"{title}: blue holds, orange (✗) fails; margin in the claim's unit", fontsize=8)
     return save_figure(fig, path)
 
 
@@ -284,8 +343,10 @@ def run_sensitivity(
             f"{len(sweep.failures)} of {len(study.specs)} runs failed:\n"
             + "\n".join(sweep.failures)
         )
-    checked = claims_by_variant(sweep.records, study.members)
-    sensitivity_table(checked, variants).write(out / "sensitivity")
+    series_by = member_series(sweep.records, study.members)
+    checked = {name: claims(series) for name, series in series_by.items()}
+    table1 = {name: table1_residuals(series) for name, series in series_by.items()}
+    sensitivity_table(checked, variants, table1).write(out / "sensitivity")
     variants_table(variants).write(out / "variants")
     sensitivity_figure(checked, variants, out / "sensitivity.png")
     return checked
