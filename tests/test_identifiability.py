@@ -75,12 +75,13 @@ def test_the_plant_of_an_alternative_sets_exactly_its_effects() -> None:
     plant = cal.plant_of(values, bounds)
     assert plant == {
         "base": "literature",
+        "joint_coulomb": [values[f"joint_coulomb_{j}"] for j in (1, 2, 3)],
         "stiffness": [values["stiffness_1"], values["stiffness_2"], values["stiffness_3"]],
         "damping": values["damping"],
         "brush_drop": values["brush_drop"],
         "load_loss": values["load_loss"],
     }
-    assert plant["stiffness"][0] == 3000.0  # u = 0: the low bound
+    assert plant["joint_coulomb"][0] == 0.0  # u = 0: the low bound
     _, loaded = load_plant(plant)
     _, base = load_plant("literature")
     np.testing.assert_allclose(loaded["damping"], [values["damping"]] * 3)
@@ -161,7 +162,7 @@ def test_the_identifications_table_has_every_column_asked_for(tmp_path) -> None:
     with (tmp_path / "identifications.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert [r["name"] for r in rows] == ["friction", "compliance"]
-    assert rows[0]["stiffness_1"] == "" and rows[1]["joint_coulomb_1"] == ""
+    assert rows[0]["stiffness_1"] == "" and rows[1]["joint_coulomb_1"] == "5"
     assert float(rows[1]["stiffness_1"]) == pytest.approx((3000.0 + 40000.0) / 2)
     assert rows[1]["free_parameters"].split() == [b.name for b in cal.parameters(name="compliance")]
     assert [float(rows[0][f"ff_{j}"]) for j in (1, 2, 3)] == list(cal.TARGETS["ff"])

@@ -179,9 +179,11 @@ IDENTIFICATIONS: dict[str, Identification] = {
         ),
         Identification(
             "presliding",
-            "LuGre friction at the motor, no link-side Coulomb: its bristle state is a "
-            "presliding memory a (q, q̇, q̈) map cannot represent",
+            "the friction set with LuGre's bristle stiffness and damping, break-away level and "
+            "Stribeck speed at the motor free: its bristle state is a presliding memory a "
+            "(q, q̇, q̈) map cannot represent",
             (
+                *_COULOMB,
                 _all_joints(
                     "lugre_sigma0", 3.0, 300.0, "N m/rad (motor)", "LuGre bristle stiffness"
                 ),
@@ -198,9 +200,11 @@ IDENTIFICATIONS: dict[str, Identification] = {
         ),
         Identification(
             "compliance",
-            "the flexspline's stiffness per joint and its damping, no link-side Coulomb: the "
-            "elastic mode's state is one a (q, q̇, q̈) map of the motor side cannot represent",
+            "the friction set with the flexspline's stiffness per joint and its damping free: "
+            "the elastic mode's state is one a (q, q̇, q̈) map of the motor side cannot "
+            "represent",
             (
+                *_COULOMB,
                 *_per_joint("stiffness", 3000.0, 40000.0, "N m/rad", "flexspline stiffness"),
                 _all_joints("damping", 0.5, 30.0, "N m s/rad", "flexspline damping"),
                 _DEAD_ZONE,
@@ -210,9 +214,11 @@ IDENTIFICATIONS: dict[str, Identification] = {
         ),
         Identification(
             "amplifier",
-            "the servo amplifiers' gain error per joint and bandwidth, no link-side Coulomb: "
-            "the amplifier's lag is a state a (q, q̇, q̈) map cannot represent",
+            "the friction set with the servo amplifiers' gain error per joint and bandwidth "
+            "free: the gain error is a static scale a map represents, the lag a state it "
+            "cannot",
             (
+                *_COULOMB,
                 *_per_joint("gain_error", -0.1, 0.1, "-", "amplifier gain error"),
                 _all_joints("amp_bandwidth", 100.0, 3000.0, "Hz", "amplifier bandwidth"),
                 _DEAD_ZONE,
