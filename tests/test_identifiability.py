@@ -85,7 +85,8 @@ def test_the_plant_of_an_alternative_sets_exactly_its_effects() -> None:
     _, loaded = load_plant(plant)
     _, base = load_plant("literature")
     np.testing.assert_allclose(loaded["damping"], [values["damping"]] * 3)
-    np.testing.assert_array_equal(loaded["joint_coulomb"], base["joint_coulomb"])
+    np.testing.assert_array_equal(loaded["stribeck_speed"], base["stribeck_speed"])  # not free
+    np.testing.assert_allclose(loaded["stiffness"], plant["stiffness"])
 
 
 def test_a_fitted_alternative_is_written_and_read_back(tmp_path) -> None:
