@@ -22,6 +22,7 @@ from agents.experiments.paper.identifiability import (
     identifications_table,
     read_identified,
     run_identifiability,
+    summary_markdown,
     table2_rows,
 )
 from agents.experiments.paper.runs import Settings
@@ -223,3 +224,19 @@ def test_a_small_map_runs_end_to_end(tmp_path: Path) -> None:
     plants = {json.dumps(json.loads(p.read_text())["description"]["env_kwargs"]["plant"])
               for p in (out / "runs").glob("*.json")}  # fmt: skip
     assert plants == {'"paper"', json.dumps(str(alternative))}
+
+
+def test_the_summary_leaves_out_what_does_not_fit_table1() -> None:
+    labels = [r.spec.label.split("~")[1] for r in _records(False)]
+    members = {n: [(label, f"{n}~{label}") for label in labels] for n in ("a", "b")}
+    series = member_series(_records(False) + _records(True), members)
+    by = {n: claims(s) for n, s in series.items()}
+    checked = {"friction": by["a"], "compliance": by["b"], "presliding": by["a"]}
+    items = [_item("friction", 0.05), _item("compliance", 0.01, rms_scale=1.3),
+             _item("presliding", 0.04)]  # fmt: skip
+    text = summary_markdown(items, checked)
+    assert "It selects `presliding` (cost 0.0400)" in text  # compliance is cheaper, outside
+    assert "so left out of what follows: compliance." in text
+    n = len(by["a"])
+    assert f"(Table 1 determines them, on these plants: friction, presliding): {n} of {n}." in text
+    assert "Table 1 leaves them open): 0." in text

@@ -229,14 +229,18 @@ def curves_figure(series_by: Mapping[str, dict[str, Series]], path: Path) -> Pat
     return save_figure(fig, path)
 
 
-def _summary(items: Sequence[Identified], checked: Mapping[str, list[Claim]]) -> str:
+def summary_markdown(items: Sequence[Identified], checked: Mapping[str, list[Claim]]) -> str:
+    """``identifiability.md``: the identifications, the default the criterion selects, and the
+    claims each fitting identification agrees on or not (``checked``: name -> claims)."""
     default = choose_default(items)
-    same = determined(checked)
-    first = next(iter(checked.values()))
+    fitting = {i.name: checked[i.name] for i in items if i.fits_table1}
+    outside = [i.name for i in items if not i.fits_table1]
+    same = determined(fitting)
+    first = next(iter(fitting.values()))
     fixed = [f"- {'holds' if c.holds else 'fails'} everywhere: {c.claim}"
              for c, s in zip(first, same, strict=True) if s]  # fmt: skip
     moving = [f"- {c.claim}: holds on "
-              + (", ".join(n for n, cs in checked.items() if cs[k].holds) or "none")
+              + (", ".join(n for n, cs in fitting.items() if cs[k].holds) or "none")
               for k, (c, s) in enumerate(zip(first, same, strict=True)) if not s]  # fmt: skip
     lines = [
         "# Identifiability: what Table 1 determines",
@@ -248,8 +252,12 @@ def _summary(items: Sequence[Identified], checked: Mapping[str, list[Claim]]) ->
         f"parameter inside its bound. It selects `{default.name}` (cost {default.cost:.4f}).",
         "",
         identifications_table(items).markdown(),
-        f"Claims with the same outcome on every identification (Table 1 determines them, on "
-        f"these plants): {len(fixed)} of {len(first)}.",
+        f"Outside ±{WITHIN:.0%} on Table 1, so left out of what follows: "
+        f"{', '.join(outside) or 'none'}.",
+        "",
+        f"Claims with the same outcome on every identification that fits Table 1 (Table 1 "
+        f"determines them, on these plants: {', '.join(fitting)}): {len(fixed)} of "
+        f"{len(first)}.",
         "",
         *fixed,
         "",
@@ -298,5 +306,5 @@ def run_identifiability(
     claims_figure(checked, names, out / "claims.png", "identification (each fits Table 1)",
                   "Claims (rows) on each identification (columns)")  # fmt: skip
     curves_figure(series_by, out / "curves.png")
-    atomic_write_text(out / "identifiability.md", _summary(items, checked))
+    atomic_write_text(out / "identifiability.md", summary_markdown(items, checked))
     return checked
