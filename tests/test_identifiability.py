@@ -95,7 +95,7 @@ def test_a_fitted_alternative_is_written_and_read_back(tmp_path) -> None:
     doc = cal.preset_document(fit)
     assert doc["name"] == "paper-presliding"
     assert doc["identification"]["free_parameters"] == [b.name for b in fit.bounds]
-    assert "within [3, 300] N m/rad (motor)" in doc["parameters"]["lugre_sigma0"]["source"]
+    assert "within [3, 10] N m/rad (motor)" in doc["parameters"]["lugre_sigma0"]["source"]
     path = _write(tmp_path, doc)
     load_plant(path)  # a valid plant file
     got = read_identified(path)
@@ -165,7 +165,7 @@ def test_the_identifications_table_has_every_column_asked_for(tmp_path) -> None:
         rows = list(csv.DictReader(f))
     assert [r["name"] for r in rows] == ["friction", "compliance"]
     assert rows[0]["stiffness_1"] == "" and rows[1]["joint_coulomb_1"] == "5"
-    assert float(rows[1]["stiffness_1"]) == pytest.approx((3000.0 + 40000.0) / 2)
+    assert float(rows[1]["stiffness_1"]) == pytest.approx((3000.0 + 6700.0) / 2)
     assert rows[1]["free_parameters"].split() == [b.name for b in cal.parameters(name="compliance")]
     assert [float(rows[0][f"ff_{j}"]) for j in (1, 2, 3)] == list(cal.TARGETS["ff"])
     assert float(rows[0]["ct_3"]) == cal.TARGETS["ct"][2] and rows[0]["within_15pct"] == "yes"
@@ -240,3 +240,20 @@ def test_the_summary_leaves_out_what_does_not_fit_table1() -> None:
     n = len(by["a"])
     assert f"(Table 1 determines them, on these plants: friction, presliding): {n} of {n}." in text
     assert "Table 1 leaves them open): 0." in text
+
+
+def test_a_fit_can_start_at_an_earlier_identification() -> None:
+    doc = json.loads(preset_path("paper").read_text())
+    bounds = cal.parameters(name="amplifier")
+    start = cal.physical(cal.start_point("paper", bounds), bounds)
+    assert [start[f"joint_coulomb_{j}"] for j in (1, 2, 3)] == pytest.approx(
+        doc["parameters"]["joint_coulomb"]["value"]
+    )
+    assert [start[f"kp_{j}"] for j in (1, 2, 3)] == pytest.approx(doc["gains"]["kp"])
+    assert start["gain_error_2"] == pytest.approx(doc["parameters"]["gain_error"]["value"][1])
+    soft = cal.parameters(name="compliance")  # paper's 10000 N m/rad is above the bound: clipped
+    assert cal.physical(cal.start_point("paper", soft), soft)["stiffness_1"] == 6700.0
+    with pytest.raises(ValueError, match="start='literature' needs a gains entry"):
+        cal.start_point("literature", bounds)
+    with pytest.raises(ValueError, match=r"sigma=0 must be in \(0, 1\]"):
+        cal.calibrate(generations=1, sigma=0)

@@ -34,7 +34,7 @@ from agents import ControlSpec, make_agent
 from agents.experiments.backends import exit_with_parent
 from agents.experiments.runner import run_agent
 from agents.optional import require
-from crs_gym.presets import preset_path, read_plant_file
+from crs_gym.presets import PRESETS, load_plant, preset_path, read_plant_file
 
 ENV_ID = "crs_gym/A460Figure8-v0"
 #: The preset the fit starts from and leaves unfitted parameters at.
@@ -62,7 +62,7 @@ class Bound:
     meaning: str
     #: the plant parameter it sets (:data:`crs_gym.drivetrain.PARAMS`); None: a PD gain.
     parameter: str | None = None
-    #: the joint it sets (0-based); None: one value for every joint.
+    #: the joint it sets (0-based; a gain's joint too); None: one value for every joint.
     joint: int | None = None
 
 
@@ -92,7 +92,7 @@ def gain_bounds(kp_max: float = KP_MAX) -> list[Bound]:
     if not (isinstance(kp_max, int | float) and KP_MIN < kp_max < np.inf):
         raise ValueError(f"kp_max={kp_max!r} must be a finite gain above {KP_MIN:g} V/rad")
     return [Bound(f"kp_{j + 1}", KP_MIN, float(kp_max), "V/rad",
-                  f"position gain of FF's and CT's PD, {name}")
+                  f"position gain of FF's and CT's PD, {name}", None, j)
             for j, name in enumerate(JOINTS)]  # fmt: skip
 
 
@@ -160,7 +160,9 @@ _COULOMB = tuple(_per_joint("joint_coulomb", 0.0, 10.0, "N m", "link-side Coulom
 
 #: The identifications, the shipped preset's first. Every bound is the ``literature`` preset's
 #: typical range of its parameter or inside it (a test checks it); the gains are free in each.
-#: Written before any held-out run of the alternatives.
+#: ``presliding`` and ``compliance`` bound their effect to the large end of its range, so that
+#: it carries a part of Table 1: the map asks what such a plant predicts. Written, with the
+#: fits' settings (``--start paper --sigma 0.15``), before any held-out run of the alternatives.
 IDENTIFICATIONS: dict[str, Identification] = {
     i.name: i
     for i in (
@@ -179,19 +181,20 @@ IDENTIFICATIONS: dict[str, Identification] = {
         ),
         Identification(
             "presliding",
-            "the friction set with LuGre's bristle stiffness and damping, break-away level and "
-            "Stribeck speed at the motor free: its bristle state is a presliding memory a "
+            "the friction set with LuGre friction at the motor large: bristle stiffness at the "
+            "soft end of its typical range (pre-sliding angles of 3-10 mrad at the motor), "
+            "break-away at least the literature's; its bristle state is a presliding memory a "
             "(q, q̇, q̈) map cannot represent",
             (
                 *_COULOMB,
                 _all_joints(
-                    "lugre_sigma0", 3.0, 300.0, "N m/rad (motor)", "LuGre bristle stiffness"
+                    "lugre_sigma0", 3.0, 10.0, "N m/rad (motor)", "LuGre bristle stiffness"
                 ),
                 # sigma1 up to 0.04, not the typical 0.08: above 0.05 the 1 ms step is unstable
                 _all_joints(
                     "lugre_sigma1", 0.005, 0.04, "N m s/rad (motor)", "LuGre bristle damping"
                 ),
-                _all_joints("stiction", 0.03, 0.06, "N m (motor)", "break-away friction"),
+                _all_joints("stiction", 0.045, 0.06, "N m (motor)", "break-away friction"),
                 _all_joints("stribeck_speed", 1.0, 50.0, "rad/s (motor)", "Stribeck speed"),
                 _DEAD_ZONE,
                 _LOSS,
@@ -200,12 +203,12 @@ IDENTIFICATIONS: dict[str, Identification] = {
         ),
         Identification(
             "compliance",
-            "the friction set with the flexspline's stiffness per joint and its damping free: "
-            "the elastic mode's state is one a (q, q̇, q̈) map of the motor side cannot "
-            "represent",
+            "the friction set with soft drives: each flexspline's stiffness at most the "
+            "literature's softest joint's (6700 N m/rad), and its damping; the elastic mode's "
+            "state is one a (q, q̇, q̈) map of the motor side cannot represent",
             (
                 *_COULOMB,
-                *_per_joint("stiffness", 3000.0, 40000.0, "N m/rad", "flexspline stiffness"),
+                *_per_joint("stiffness", 3000.0, 6700.0, "N m/rad", "flexspline stiffness"),
                 _all_joints("damping", 0.5, 30.0, "N m s/rad", "flexspline damping"),
                 _DEAD_ZONE,
                 _LOSS,
@@ -323,9 +326,29 @@ def cost_of(rms: dict[str, list[float] | None]) -> float:
     return total
 
 
-def cost(x: Sequence[float], bounds: tuple[Bound, ...] = PARAMETERS) -> float:
+def cost(x: Sequence[float] | NDArray[np.float64], bounds: tuple[Bound, ...] = PARAMETERS) -> float:
     """:func:`cost_of` at unit-cube point ``x`` of ``bounds``."""
     return cost_of(measure(physical(x, bounds), bounds=bounds))
+
+
+def start_point(plant: str, bounds: tuple[Bound, ...] = PARAMETERS) -> NDArray[np.float64]:
+    """The unit-cube point (clipped to the bounds) of plant ``plant``'s own values of ``bounds``:
+    each plant parameter from the plant (a preset name or file), each gain from its ``gains``
+    entry. A fit started there begins at an earlier identification.
+
+    :raises ValueError: for a plant without a ``gains`` entry of three ``kp``.
+    """
+    _, values = load_plant(plant)
+    doc = read_plant_file(preset_path(plant) if plant in PRESETS else plant)
+    kp = doc.get("gains", {}).get("kp") if isinstance(doc.get("gains"), dict) else None
+    if not (isinstance(kp, list) and len(kp) == len(JOINTS)):
+        raise ValueError(f"start={plant!r} needs a gains entry with {len(JOINTS)} kp values")
+    point = []
+    for b in bounds:
+        j = b.joint if b.joint is not None else 0
+        v = float(kp[j] if b.parameter is None else values[b.parameter][j])
+        point.append(min(max((v - b.low) / (b.high - b.low), 0.0), 1.0))
+    return np.array(point)
 
 
 def _measure_change(
@@ -348,6 +371,7 @@ class Calibration:
     sensitivity: dict[str, dict[str, list[float] | None]]
     bounds: tuple[Bound, ...] = PARAMETERS
     identification: str = DEFAULT_IDENTIFICATION
+    start: str = ""
 
 
 def calibrate(
@@ -358,9 +382,12 @@ def calibrate(
     report: Callable[[int, float], None] | None = None,
     kp_max: float = KP_MAX,
     identification: str = DEFAULT_IDENTIFICATION,
+    start: str | None = None,
+    sigma: float = 0.25,
 ) -> Calibration:
     """Fit :func:`parameters` of ``identification`` to :data:`TARGETS` with CMA-ES from the
-    middle of the bounds, then measure each :data:`UNFITTED` change at the best point.
+    middle of the bounds (or from plant ``start``'s values, which are evaluated first, so the fit
+    ends no worse than they are), then measure each :data:`UNFITTED` change at the best point.
 
     :param generations: CMA-ES iterations.
     :param popsize: candidates per generation, evaluated ``workers`` at a time in processes.
@@ -368,7 +395,11 @@ def calibrate(
     :param report: called after each generation with its index and the best cost so far.
     :param kp_max: the gains' upper bound (V/rad).
     :param identification: which effects are free (:data:`IDENTIFICATIONS`).
-    :raises ValueError: for a count below 1 or an unknown identification.
+    :param start: a plant (preset or file with gains) whose values start the search
+        (:func:`start_point`); None: the middle of the bounds.
+    :param sigma: CMA-ES's initial step, in units of each bound's width.
+    :raises ValueError: for a count below 1, a ``sigma`` outside (0, 1], an unknown
+        identification or a start plant without gains.
     :raises RuntimeError: if no candidate had a finite cost.
     """
     cma = require("cma", "crs-gym calibrate")
@@ -376,16 +407,23 @@ def calibrate(
     for name, value in (("generations", generations), ("popsize", popsize), ("workers", workers)):
         if not (isinstance(value, int) and value >= 1):
             raise ValueError(f"{name}={value!r} must be an int >= 1")
+    if not (isinstance(sigma, int | float) and 0.0 < sigma <= 1.0):
+        raise ValueError(f"sigma={sigma!r} must be in (0, 1] (a fraction of each bound's width)")
     bounds = parameters(kp_max, identification)
+    x0 = np.full(len(bounds), 0.5) if start is None else start_point(start, bounds)
     es = cma.CMAEvolutionStrategy(
-        [0.5] * len(bounds),
-        0.25,
+        list(x0),
+        float(sigma),
         {"bounds": [0.0, 1.0], "popsize": popsize, "seed": seed + 1, "verbose": -9},
     )
     history: list[float] = []
     best_x: NDArray[np.float64] | None = None
     best_f = np.inf
+    evaluations = generations * popsize
     with ProcessPoolExecutor(max_workers=workers, initializer=exit_with_parent) as pool:
+        if start is not None:
+            best_x, best_f = x0, cost(x0, bounds)
+            evaluations += 1
         for g in range(generations):
             xs = es.ask()
             fs = list(pool.map(partial(cost, bounds=bounds), xs))
@@ -404,9 +442,16 @@ def calibrate(
         changes = [{}, *UNFITTED.values()]
         measured = list(pool.map(_measure_change, [(values, c, bounds) for c in changes]))
     sensitivity = dict(zip(UNFITTED, measured[1:], strict=True))
-    evaluations = generations * popsize
     return Calibration(
-        values, best_f, measured[0], history, evaluations, sensitivity, bounds, identification
+        values,
+        best_f,
+        measured[0],
+        history,
+        evaluations,
+        sensitivity,
+        bounds,
+        identification,
+        start or "",
     )
 
 
@@ -439,6 +484,7 @@ def preset_document(cal: Calibration) -> dict[str, Any]:
         "rms": cal.rms,
         "cost": cal.cost,
         "evaluations": cal.evaluations,
+        "start": cal.start or "the middle of the bounds",
         "unit": "deg, RMS joint error of one figure-8 cycle at Tc 8 s, seed 0",
     }
     ident = identification(cal.identification)
@@ -480,7 +526,9 @@ def report_markdown(cal: Calibration) -> str:
         "",
         f"Identification `{cal.identification}`: {identification(cal.identification).meaning}.",
         "",
-        f"CMA-ES from the {BASE_PRESET} preset, {cal.evaluations} evaluations; cost (sum of "
+        f"CMA-ES from the {BASE_PRESET} preset"
+        + (f", started at plant {cal.start}'s values" if cal.start else "")
+        + f", {cal.evaluations} evaluations; cost (sum of "
         f"squared relative residuals) {cal.cost:.4f}. Best cost per generation: "
         + ", ".join(f"{c:.3f}" for c in cal.history),
         "",

@@ -46,6 +46,8 @@ def _handle(args: argparse.Namespace) -> int:
             progress,
             args.kp_max,
             args.identification,
+            args.start,
+            args.sigma,
         )
     finally:
         bar.close()
@@ -68,6 +70,14 @@ def build_parser() -> argparse.ArgumentParser:
         default="friction",
         help="which effects are free: friction (the paper preset's), link-friction, "
         "presliding, compliance or amplifier (agents.experiments.calibrate.IDENTIFICATIONS)",
+    )
+    parser.add_argument(
+        "--start",
+        help="start at this plant's values (a preset name or a plant file with gains), e.g. "
+        "paper; default: the middle of the bounds",
+    )
+    parser.add_argument(
+        "--sigma", type=float, default=0.25, help="CMA-ES's initial step (fraction of a bound)"
     )
     parser.add_argument("--out-plant", type=Path, default=Path("results/calibration/plant.json"))
     parser.add_argument("--out-report", type=Path, default=Path("results/calibration/report.md"))

@@ -141,8 +141,7 @@ def read_identified(plant: str | Path) -> Identified:
     for b in cal.parameters(name=name):
         if b.parameter is None:
             kp = gains.get("kp")
-            j = int(b.name.rsplit("_", 1)[1]) - 1
-            value = kp[j] if isinstance(kp, list) and len(kp) == 3 else kp
+            value = kp[b.joint or 0] if isinstance(kp, list) and len(kp) == 3 else kp
         else:
             value = doc["parameters"][b.parameter]["value"]
             if isinstance(value, list):
