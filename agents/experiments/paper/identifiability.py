@@ -300,10 +300,27 @@ def run_identifiability(
     identifications_table(items).write(out / "identifications")
     claims_long(checked).write(out / "claims")
     table1 = {name: table1_residuals(series) for name, series in series_by.items()}
-    claims_grid(checked, names, table1).write(out / "claims_grid")
-    table2_rows(series_by).write(out / "table2")
+    grid = claims_grid(checked, names, table1)
+    grid.write(out / "claims_grid")
+    table2 = table2_rows(series_by)
+    table2.write(out / "table2")
     claims_figure(checked, names, out / "claims.png", "identification (each fits Table 1)",
                   "Claims (rows) on each identification (columns)")  # fmt: skip
     curves_figure(series_by, out / "curves.png")
-    atomic_write_text(out / "identifiability.md", summary_markdown(items, checked))
+    sections = [
+        summary_markdown(items, checked),
+        "## Table 2 on each identification (task RMS, mm, x / y / z / avg, from the encoders)",
+        "",
+        table2.markdown(),
+        "![learning curves](curves.png)",
+        "",
+        "## Every claim on each identification (margin in the claim's unit)",
+        "",
+        "The first row: the largest of the six Table 1 residuals of the held-out runs' own FF "
+        f"and CT (their {base.fixed_cycles} cycles, seeds {list(base.seeds)}).",
+        "",
+        grid.markdown(),
+        "![claims](claims.png)",
+    ]
+    atomic_write_text(out / "identifiability.md", "\n".join(sections) + "\n")
     return checked
