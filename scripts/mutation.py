@@ -26,6 +26,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -41,7 +42,7 @@ LINKED = ("agents", "crs_gym", "tests", "urdf")
 _SECTION = re.compile(r"^\[", re.MULTILINE)
 
 
-def modules(config: dict) -> dict[str, dict]:
+def modules(config: dict[str, Any]) -> dict[str, dict[str, Any]]:
     """The mutated modules, each with its ``tests`` and whether it needs numba's ``jit``, from
     ``[tool.crs-gym.mutation]``."""
     return {
@@ -56,7 +57,7 @@ def _toml_value(value: object) -> str:
     return json.dumps(value)
 
 
-def module_pyproject(text: str, config: dict, module: str, tests: list[str]) -> str:
+def module_pyproject(text: str, config: dict[str, Any], module: str, tests: list[str]) -> str:
     """The repository's ``pyproject.toml`` with its mutation sections replaced by one module's."""
     kept = []
     for part in _SECTION.split(text):
@@ -99,7 +100,7 @@ def run_module(
     max_children: int,
     max_minutes: float,
     resume: bool = False,
-) -> dict:
+) -> dict[str, Any]:
     """Run one module's mutants in a fresh folder (or, with ``resume``, go on in the folder of
     a run that was stopped: mutmut runs the mutants without a result; after a change to the
     module or its tests, start afresh); its counts and its survivors."""

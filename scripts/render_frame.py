@@ -15,6 +15,7 @@ import numpy as np
 
 import crs_gym
 from agents import ControlSpec, make_agent
+from agents.files import atomic_path, check_output_path
 from crs_gym.view import env_view
 
 
@@ -26,16 +27,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--height", type=int, default=480)
     parser.add_argument("--out", type=Path, default=Path("results/arm.png"))
     args = parser.parse_args(argv)
+    out = check_output_path(args.out)
     env = gym.make(args.env, render_mode="rgb_array", width=args.width, height=args.height)
     agent = make_agent("ff", ControlSpec.from_env(env))
     obs, _ = env.reset(seed=0)
     agent.reset(obs)
     for _ in range(round(args.seconds / env_view(env).dt)):
         obs, *_ = env.step(agent.act(obs))
-    frame = env.render()
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    plt.imsave(args.out, np.asarray(frame))
-    print(f"wrote {args.out} ({frame.shape[1]}x{frame.shape[0]})")
+    frame = np.asarray(env.render())
+    env.close()
+    with atomic_path(out) as tmp:
+        plt.imsave(tmp, frame, format=out.suffix.lstrip(".") or "png")
+    print(f"wrote {out} ({frame.shape[1]}x{frame.shape[0]})")
     return 0
 
 
