@@ -106,3 +106,11 @@ def test_command_checks_its_output_paths_before_any_work(tmp_path, capsys) -> No
     rc = main(["--out-plant", str(blocker / "plant.json"), "--generations", "1"])
     assert rc == 2
     assert "crs-gym calibrate: error:" in capsys.readouterr().err
+
+
+def test_the_cost_is_the_squared_residuals_plus_the_excess_over_the_tolerance() -> None:
+    inside = {k: [t * 1.1 for t in target] for k, target in cal.TARGETS.items()}
+    assert cal.cost_of(inside) == pytest.approx(6 * 0.1**2)  # all six 10 % high
+    outside = {**inside, "ct": [cal.TARGETS["ct"][0] * 0.8, *inside["ct"][1:]]}
+    assert cal.cost_of(outside) == pytest.approx(5 * 0.1**2 + 0.2**2 + 1000.0 * 0.05**2)
+    assert cal.cost_of({**inside, "ff": None}) == cal.FAILED_COST

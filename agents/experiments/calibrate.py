@@ -48,6 +48,12 @@ TARGETS: dict[str, tuple[float, float, float]] = {
 KD = 4.0
 #: Cost of a run that ends early (a joint limit or overspeed): far above any finished run's.
 FAILED_COST = 1e3
+#: Table 1's tolerance: a plant fits Table 1 when each of its six errors is within this
+#: relative distance of the paper's (the identifiability map's and the sensitivity study's).
+TABLE1_TOLERANCE = 0.15
+#: Weight of a residual's squared excess over the tolerance in :func:`cost_of`: an excess of
+#: 0.01 costs 0.1, above the whole cost of the shipped fit (0.079).
+EXCESS_WEIGHT = 1000.0
 JOINTS = ("waist", "shoulder", "elbow")
 
 
@@ -316,13 +322,18 @@ def measure(
 
 
 def cost_of(rms: dict[str, list[float] | None]) -> float:
-    """Sum of squared relative residuals of measured errors ``rms`` on Table 1's six numbers."""
+    """Sum of squared relative residuals ``r`` of measured errors ``rms`` on Table 1's six
+    numbers, plus :data:`EXCESS_WEIGHT` times the square of each ``|r|``'s excess over
+    :data:`TABLE1_TOLERANCE`: a plant inside the tolerance costs its plain sum, one outside it
+    more than any inside one that fits as well elsewhere."""
     total = 0.0
     for name, target in TARGETS.items():
         got = rms[name]
         if got is None:
             return FAILED_COST
-        total += float(np.sum(((np.asarray(got) - target) / np.asarray(target)) ** 2))
+        r = (np.asarray(got) - target) / np.asarray(target)
+        excess = np.maximum(np.abs(r) - TABLE1_TOLERANCE, 0.0)
+        total += float(np.sum(r**2) + EXCESS_WEIGHT * np.sum(excess**2))
     return total
 
 
@@ -528,9 +539,9 @@ def report_markdown(cal: Calibration) -> str:
         "",
         f"CMA-ES from the {BASE_PRESET} preset"
         + (f", started at plant {cal.start}'s values" if cal.start else "")
-        + f", {cal.evaluations} evaluations; cost (sum of "
-        f"squared relative residuals) {cal.cost:.4f}. Best cost per generation: "
-        + ", ".join(f"{c:.3f}" for c in cal.history),
+        + f", {cal.evaluations} evaluations; cost (sum of squared relative residuals, plus "
+        f"{EXCESS_WEIGHT:g} x each one's squared excess over ±{TABLE1_TOLERANCE:.0%}) "
+        f"{cal.cost:.4f}. Best cost per generation: " + ", ".join(f"{c:.3f}" for c in cal.history),
         "",
         "| parameter | value | bound | unit | meaning |",
         "|---|---|---|---|---|",

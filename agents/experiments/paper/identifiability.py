@@ -11,7 +11,8 @@ such as LWPR-FF may remove more or less of the error on one plant than on anothe
 (PD, FF, CT and LWPR-FF with the three initialisations, the runs of
 :func:`agents.experiments.paper.sensitivity.study_plan`) and checks every claim of
 :mod:`agents.experiments.paper.claims` on each. A claim with the same outcome on every
-identification that fits Table 1 within :data:`WITHIN` is one Table 1 determines (on these
+identification that fits Table 1 (each error within
+:data:`agents.experiments.calibrate.TABLE1_TOLERANCE`, 15 %) is one Table 1 determines (on these
 plants); one whose outcome differs is one Table 1 leaves open.
 
 **The default preset's criterion** (:func:`choose_default`), written before any held-out run of
@@ -41,7 +42,6 @@ from agents.experiments.paper.records import Series
 from agents.experiments.paper.runs import Settings, plant_gains
 from agents.experiments.paper.sensitivity import (
     SEP,
-    TABLE1_WITHIN,
     claims_figure,
     claims_grid,
     member_series,
@@ -54,8 +54,6 @@ from agents.experiments.sweep import run_sweep
 from agents.files import atomic_write_text
 from crs_gym.presets import PRESETS, preset_path, read_plant_file
 
-#: Table 1's tolerance: each of the six errors within this relative distance of the paper's.
-WITHIN = TABLE1_WITHIN
 #: What the study writes into its folder, besides the sweep's runs.
 OUTPUTS = (
     "identifications.csv",
@@ -98,8 +96,8 @@ class Identified:
 
     @property
     def fits_table1(self) -> bool:
-        """All six Table 1 errors within :data:`WITHIN`."""
-        return all(abs(r) <= WITHIN for r in self.residuals)
+        """All six Table 1 errors within :data:`cal.TABLE1_TOLERANCE`."""
+        return all(abs(r) <= cal.TABLE1_TOLERANCE for r in self.residuals)
 
     @property
     def in_bounds(self) -> bool:
@@ -152,13 +150,15 @@ def read_identified(plant: str | Path) -> Identified:
 
 def choose_default(items: Sequence[Identified]) -> Identified:
     """The default preset's identification by the criterion of the module docstring: the
-    lowest Table 1 cost among those that fit Table 1 within :data:`WITHIN`, in bounds.
+    lowest Table 1 cost among those that fit Table 1 within :data:`cal.TABLE1_TOLERANCE`, in bounds.
 
     :raises ValueError: if none qualifies.
     """
     qualified = [i for i in items if i.fits_table1 and i.in_bounds]
     if not qualified:
-        raise ValueError(f"no identification fits Table 1 within ±{WITHIN:.0%} in bounds")
+        raise ValueError(
+            f"no identification fits Table 1 within ±{cal.TABLE1_TOLERANCE:.0%} in bounds"
+        )
     return min(qualified, key=lambda i: i.cost)
 
 
@@ -251,7 +251,7 @@ def summary_markdown(items: Sequence[Identified], checked: Mapping[str, list[Cla
         f"parameter inside its bound. It selects `{default.name}` (cost {default.cost:.4f}).",
         "",
         identifications_table(items).markdown(),
-        f"Outside ±{WITHIN:.0%} on Table 1, so left out of what follows: "
+        f"Outside ±{cal.TABLE1_TOLERANCE:.0%} on Table 1, so left out of what follows: "
         f"{', '.join(outside) or 'none'}.",
         "",
         f"Claims with the same outcome on every identification that fits Table 1 (Table 1 "

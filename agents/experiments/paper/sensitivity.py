@@ -25,6 +25,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from agents.experiments.calibrate import TABLE1_TOLERANCE
 from agents.experiments.paper import paper_numbers as paper
 from agents.experiments.paper.claims import Claim, claims
 from agents.experiments.paper.records import Series, collect
@@ -37,9 +38,6 @@ from crs_gym.presets import PRESETS
 
 #: Separates a variant's name from a run's label in the sweep (``tc-6~lwpr-rbd``).
 SEP = "~"
-#: How far from the paper's Table 1 a plant may be and still fit it: each of the six errors
-#: within this relative distance (the identifiability map's criterion too).
-TABLE1_WITHIN = 0.15
 
 
 @dataclass(frozen=True)
@@ -240,7 +238,7 @@ def table1_residuals(series: dict[str, Series]) -> list[float]:
 
 def _table1_cell(residuals: Sequence[float]) -> str:
     worst = max(residuals, key=abs)
-    if abs(worst) <= TABLE1_WITHIN:
+    if abs(worst) <= TABLE1_TOLERANCE:
         return f"{worst:+.0%} (fits)"
     return f"**{worst:+.0%} (leaves Table 1)**"
 
@@ -254,12 +252,12 @@ def claims_grid(
     or ``**no** -0.05 mm``, and a last row counting the claims that hold.
 
     :param table1: name -> :func:`table1_residuals`; adds a first row with the largest of the
-        six, marked where it is beyond :data:`TABLE1_WITHIN` (the variant leaves Table 1).
+        six, marked where it is beyond :data:`TABLE1_TOLERANCE` (the variant leaves Table 1).
     """
     first = checked[names[0]]
     rows = []
     if table1 is not None:
-        label = f"Table 1: the largest of the six residuals (fits: within ±{TABLE1_WITHIN:.0%})"
+        label = f"Table 1: the largest of the six residuals (fits: within ±{TABLE1_TOLERANCE:.0%})"
         rows.append([label, *(_table1_cell(table1[n]) for n in names)])
     for i, c in enumerate(first):
         rows.append([c.claim, *(_cell(checked[n][i]) for n in names)])
