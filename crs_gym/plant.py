@@ -46,8 +46,9 @@ MAX_PAYLOAD_KG = 10.0
 
 def load_arm(cid: int, urdf: str | Path = TRUE_URDF) -> tuple[int, list[int], int]:
     """Load the arm into PyBullet client ``cid`` as the plant simulates it: fixed base, the
-    URDF's own inertias (``URDF_USE_INERTIA_FROM_FILE``), no link or joint damping (the drive
-    model owns all friction) and the default velocity motors off. The benchmark's raw loop
+    URDF's own inertias (``URDF_USE_INERTIA_FROM_FILE``), no link or joint damping, even where
+    the URDF declares some (the drive model owns all friction), and the default velocity
+    motors off. The benchmark's raw loop
     loads it through here too, so both simulate the same dynamics.
 
     :return: the body id, the revolute joints' indices and the tool link's index.
@@ -61,7 +62,8 @@ def load_arm(cid: int, urdf: str | Path = TRUE_URDF) -> tuple[int, list[int], in
     ]
     names = [info[12].decode() for info in infos]
     joints = [j for j, info in enumerate(infos) if info[2] == pb.JOINT_REVOLUTE]
-    for link in [-1, *range(len(names))]:
+    # The fixed base never moves, so only the links' damping matters.
+    for link in range(len(names)):
         pb.changeDynamics(
             robot, link, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0,
             physicsClientId=cid,
@@ -147,9 +149,17 @@ class A460Plant:
         self.payload_kg = kg
 
     def reset(self, q: NDArray[np.float64], qd: NDArray[np.float64]) -> None:
-        """Put the arm at ``q`` moving at ``qd``."""
-        for j, (qj, qdj) in enumerate(zip(q, qd, strict=True)):
-            self.client.resetJointState(self.robot, self.joints[j], float(qj), float(qdj))
+        """Put the arm at ``q`` (rad) moving at ``qd`` (rad/s).
+
+        :raises ValueError: unless each is three finite numbers; the plant is left as it was.
+        """
+        q, qd = np.asarray(q, dtype=np.float64), np.asarray(qd, dtype=np.float64)
+        if q.shape != (3,) or qd.shape != (3,) or not np.isfinite([q, qd]).all():
+            raise ValueError(
+                f"reset needs q and qd of three finite numbers each, got q={q!r} and qd={qd!r}"
+            )
+        for j, joint in enumerate(self.joints):
+            self.client.resetJointState(self.robot, joint, q[j], qd[j])
         self.q[:] = q
         self.qd[:] = qd
 
@@ -197,7 +207,10 @@ class A460Plant:
         )
 
     def render(self, width: int, height: int) -> NDArray[np.uint8]:
-        """An RGB frame from a fixed camera, headless (TinyRenderer)."""
+        """An RGB frame, ``(height, width, 3)``, headless (TinyRenderer), from a fixed camera:
+        1 m from the point (0.32, 0, 0.28) m, at yaw 50 deg and pitch -25 deg (PyBullet's
+        ``computeViewMatrixFromYawPitchRoll``, z up), with a 45 deg vertical field of view and
+        the frame's own aspect ratio; it sees from 0.05 m to 5 m."""
         c = self.client
         view = c.computeViewMatrixFromYawPitchRoll(
             cameraTargetPosition=[0.32, 0.0, 0.28],
@@ -224,16 +237,22 @@ class A460Plant:
             for p in points
         ]
 
-    def add_floor(self) -> None:
-        """A visual-only floor under the arm, for rendered frames."""
+    def add_floor(self) -> int:
+        """A visual-only floor for rendered frames (no mass, no collision): a 1.6 m square,
+        centred under (0.2, 0) with its top at z = 0, 1 cm thick, light grey
+        (0.85, 0.85, 0.82); returns its body id."""
         c = self.client
         shape = c.createVisualShape(
             pb.GEOM_BOX, halfExtents=[0.8, 0.8, 0.005], rgbaColor=[0.85, 0.85, 0.82, 1.0]
         )
-        c.createMultiBody(baseMass=0.0, baseVisualShapeIndex=shape, basePosition=[0.2, 0.0, -0.005])
+        return int(
+            c.createMultiBody(
+                baseMass=0.0, baseVisualShapeIndex=shape, basePosition=[0.2, 0.0, -0.005]
+            )
+        )
 
     def move_marker(self, body: int, point: NDArray[np.float64]) -> None:
-        """Move a marker made by :meth:`add_markers`."""
+        """Move a marker made by :meth:`add_markers` to ``point``, unrotated."""
         self.client.resetBasePositionAndOrientation(body, list(point), [0.0, 0.0, 0.0, 1.0])
 
     def close(self) -> None:

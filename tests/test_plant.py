@@ -1,20 +1,27 @@
-"""The plant's interface by value (``crs_gym.plant``): the payload refused, set and replaced in
-both models, a step without rotor inertia, the mass matrix, the tool point, the markers and
-the rendered frame. The dynamics with rotor inertia are in ``tests/test_env_physics.py``."""
+"""The plant's interface by value (``crs_gym.plant``): the arm loaded from any URDF without
+damping, on any client, the GUI's set-up, the payload refused, set and replaced in both models,
+a step without rotor inertia, the mass matrix, a reset, the tool point, the markers and the
+rendered frame's size. The dynamics with rotor inertia are in ``tests/test_env_physics.py``,
+the frame's content in ``tests/test_plant_frame.py``."""
 
 from __future__ import annotations
 
 import math
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pybullet as pb
 import pytest
 
+import crs_gym.plant
 from crs_gym.assets import TRUE_URDF
+from crs_gym.bullet import connect, connect_raw
 from crs_gym.kinematics import ArmKinematics
 from crs_gym.motor import A460_MOTOR
-from crs_gym.plant import MAX_PAYLOAD_KG, A460Plant
+from crs_gym.plant import GRAVITY, MAX_PAYLOAD_KG, A460Plant, load_arm
 
 KIN = ArmKinematics()
 Q = np.array([0.4, -0.3, 0.8])
@@ -25,6 +32,115 @@ def plant():
     p = A460Plant(A460_MOTOR, 1e-3)
     yield p
     p.close()
+
+
+@pytest.fixture
+def other_urdf(tmp_path: Path) -> Path:
+    """The true arm with a lighter forearm (2.5 kg, not 3.43) and 3 N m s/rad of damping
+    declared on every joint."""
+    text = TRUE_URDF.read_text()
+    assert text.count('<mass value="3.43"/>') == 1
+    text = text.replace('<mass value="3.43"/>', '<mass value="2.5"/>')
+    text, n = re.subn(r"(<limit [^>]*/>)", r'\1<dynamics damping="3.0"/>', text)
+    assert n == 3
+    path = tmp_path / "other.urdf"
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture
+def first_client():
+    """A PyBullet client opened before the plant's, left empty: a call that forgets the
+    plant's client id goes to it (PyBullet's default, the first client) and fails."""
+    cid = connect_raw()
+    yield cid
+    pb.disconnect(physicsClientId=cid)
+
+
+def file_inertias(urdf: Path) -> dict[str, tuple[float, list[float]]]:
+    """Each link's mass and inertia diagonal as the URDF writes them."""
+    inertias = {}
+    for link in ET.parse(urdf).getroot().iter("link"):
+        mass, tensor = link.find("inertial/mass"), link.find("inertial/inertia")
+        if mass is not None and tensor is not None:
+            diagonal = [float(tensor.attrib[k]) for k in ("ixx", "iyy", "izz")]
+            inertias[link.attrib["name"]] = (float(mass.attrib["value"]), diagonal)
+    return inertias
+
+
+def test_the_arm_is_loaded_with_the_files_inertias_and_no_damping(other_urdf, first_client) -> None:
+    cid = connect_raw()
+    try:
+        pb.setGravity(0.0, 0.0, -GRAVITY, physicsClientId=cid)
+        pb.setTimeStep(1e-3, physicsClientId=cid)
+        robot, joints, tool = load_arm(cid, other_urdf)
+        infos = [pb.getJointInfo(robot, j, physicsClientId=cid) for j in joints]
+        assert [info[1].decode() for info in infos] == ["waist", "shoulder", "elbow"]
+        assert pb.getJointInfo(robot, tool, physicsClientId=cid)[12] == b"tool"
+        inertias = file_inertias(other_urdf)
+        for link in range(pb.getNumJoints(robot, physicsClientId=cid)):
+            name = pb.getJointInfo(robot, link, physicsClientId=cid)[12].decode()
+            mass, _, diagonal = pb.getDynamicsInfo(robot, link, physicsClientId=cid)[:3]
+            assert mass == pytest.approx(inertias[name][0], abs=1e-12), name
+            np.testing.assert_allclose(diagonal, inertias[name][1], atol=1e-12, err_msg=name)
+        # A step without torque is the undamped forward dynamics of the file: no joint
+        # damping, no link damping and no velocity motor holding the joints.
+        qd = np.array([0.5, -0.4, 0.3])
+        for j, qj, qdj in zip(joints, Q, qd, strict=True):
+            pb.resetJointState(robot, j, qj, qdj, physicsClientId=cid)
+        pb.setJointMotorControlArray(
+            robot, joints, pb.TORQUE_CONTROL, forces=[0.0] * 3, physicsClientId=cid
+        )
+        pb.stepSimulation(physicsClientId=cid)
+        model = pin.buildModelFromUrdf(str(other_urdf))
+        qd_next = qd + 1e-3 * pin.aba(model, model.createData(), Q, qd, np.zeros(3))
+        states = pb.getJointStates(robot, joints, physicsClientId=cid)
+        np.testing.assert_allclose([s[1] for s in states], qd_next, atol=1e-10)
+    finally:
+        pb.disconnect(physicsClientId=cid)
+
+
+def test_a_plant_simulates_the_urdf_it_is_given(other_urdf) -> None:
+    plant = A460Plant(A460_MOTOR.replace(J_rotor=0.0), 1e-3, urdf=other_urdf)
+    try:
+        masses = {name: mass for name, (mass, _) in file_inertias(other_urdf).items()}
+        for link in range(plant.client.getNumJoints(plant.robot)):
+            name = plant.client.getJointInfo(plant.robot, link)[12].decode()
+            assert plant.client.getDynamicsInfo(plant.robot, link)[0] == pytest.approx(
+                masses[name], abs=1e-12
+            ), name
+    finally:
+        plant.close()
+
+
+def test_a_gui_plant_opens_the_gui_without_its_panels(monkeypatch) -> None:
+    """The GUI itself needs a display: a headless client stands in for it, recording what the
+    plant asks of the visualiser."""
+    asked: list[tuple[object, ...]] = []
+
+    class Recording:
+        def __init__(self) -> None:
+            self.client = connect(False)
+            self.visualiser: list[tuple[object, ...]] = []
+
+        def __getattr__(self, name: str) -> object:
+            return getattr(self.client, name)
+
+        def configureDebugVisualizer(self, *args: object) -> None:
+            self.visualiser.append(args)
+
+    def fake_connect(*args: object) -> Recording:
+        asked.append(args)
+        return Recording()
+
+    monkeypatch.setattr(crs_gym.plant, "connect", fake_connect)
+    for gui in (True, False):
+        plant = A460Plant(A460_MOTOR, 1e-3, gui=gui)
+        try:
+            assert asked.pop() == (gui,)
+            assert plant.client.visualiser == ([(pb.COV_ENABLE_GUI, 0)] if gui else [])
+        finally:
+            plant.close()
 
 
 @pytest.mark.parametrize("kg, kind", [(True, "bool"), ("1", "str"), (None, "NoneType")])
@@ -83,6 +199,42 @@ def test_without_rotor_inertia_a_step_is_pybullets_forward_dynamics() -> None:
         plant.close()
 
 
+def test_a_plant_after_another_client_steps_its_own_world(first_client) -> None:
+    """Every call names the plant's client: here the first client is another, empty one. After
+    a step the tool point is the new state's (PyBullet's link frames are the step's start
+    unless it computes the forward kinematics)."""
+    plant = A460Plant(A460_MOTOR, 1e-3)
+    try:
+        assert plant._cid != first_client
+        qd = np.array([0.5, -0.4, 0.3])
+        plant.reset(Q, qd)
+        plant.step(np.zeros(3))
+        np.testing.assert_allclose(plant.q, Q + 1e-3 * plant.qd, atol=1e-12)
+        assert not np.allclose(plant.qd, qd, rtol=0.0, atol=1e-6)  # gravity acted
+        np.testing.assert_allclose(plant.tool_position(), KIN.fk(plant.q), atol=1e-9)
+        assert np.linalg.norm(KIN.fk(plant.q) - KIN.fk(Q)) > 1e-4
+    finally:
+        plant.close()
+
+
+@pytest.mark.parametrize(
+    "q, qd",
+    [([0.1, 0.2], [0.0] * 3), ([0.1] * 4, [0.0] * 3), ([0.1] * 3, [0.0] * 2),
+     ([0.1, math.nan, 0.1], [0.0] * 3), ([0.1] * 3, [0.0, 0.0, math.inf])],
+)  # fmt: skip
+def test_a_reset_to_other_than_three_finite_numbers_is_refused_and_changes_nothing(
+    plant, q, qd
+) -> None:
+    plant.reset(Q, np.array([0.1, 0.2, -0.3]))
+    before = plant.state.copy()
+    message = r"^reset needs q and qd of three finite numbers each, got q=array\(.*\) and qd="
+    with pytest.raises(ValueError, match=message):
+        plant.reset(np.array(q), np.array(qd))
+    np.testing.assert_array_equal(plant.state, before)
+    states = pb.getJointStates(plant.robot, plant.joints, physicsClientId=plant._cid)
+    np.testing.assert_array_equal([[s[0] for s in states], [s[1] for s in states]], before)
+
+
 def test_a_reset_sets_both_pybullet_and_the_state(plant) -> None:
     plant.reset(Q, np.array([0.1, 0.2, -0.3]))
     np.testing.assert_array_equal(plant.state, [Q, [0.1, 0.2, -0.3]])
@@ -101,9 +253,9 @@ def test_markers_lie_where_they_are_put_and_move(plant) -> None:
         np.testing.assert_allclose(position, point, atol=1e-12)
         assert plant.client.getDynamicsInfo(body, -1)[0] == 0.0  # no mass
     plant.move_marker(bodies[1], np.array([0.1, 0.2, 0.3]))
-    np.testing.assert_allclose(
-        plant.client.getBasePositionAndOrientation(bodies[1])[0], [0.1, 0.2, 0.3], atol=1e-12
-    )
+    position, orientation = plant.client.getBasePositionAndOrientation(bodies[1])
+    np.testing.assert_allclose(position, [0.1, 0.2, 0.3], atol=1e-12)
+    np.testing.assert_array_equal(orientation, [0.0, 0.0, 0.0, 1.0])  # moved, not turned
 
 
 def test_a_frame_is_rgb_of_the_asked_size_and_shows_the_arm_on_its_floor(plant) -> None:
