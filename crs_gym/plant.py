@@ -82,6 +82,8 @@ class A460Plant:
     :param urdf: the robot description simulated.
     :param gui: open PyBullet's GUI (``render_mode="human"``) instead of a headless client.
     :param state: storage for :attr:`state`, ``(2, 3)`` (allocated if None).
+    :raises ValueError: for a ``state`` of another shape, dtype or layout, before any client
+        is opened.
     """
 
     def __init__(
@@ -92,6 +94,13 @@ class A460Plant:
         gui: bool = False,
         state: NDArray[np.float64] | None = None,
     ) -> None:
+        #: Joint angles (row 0, rad) and velocities (row 1, rad/s), updated in place each step;
+        #: :attr:`q` and :attr:`qd` are views of it.
+        self.state = state_array(state, (2, 3), "state")
+        self.q, self.qd = self.state
+        # numpy's stubs give ndarray its buffer protocol (__buffer__) only from Python 3.12 on
+        flat = memoryview(self.state)  # type: ignore[arg-type]
+        self._pack_state = functools.partial(_PACK_STATE, flat, 0)
         self.dt = float(dt)
         self.client = connect(gui)
         c = self.client
@@ -113,13 +122,6 @@ class A460Plant:
         # carries its rotor on the motor side, crs_gym.drivetrain): None skips the ABA.
         self._armature = motor.armature.tolist() if np.any(motor.armature) else None
         self.payload_kg = 0.0
-        #: Joint angles (row 0, rad) and velocities (row 1, rad/s), updated in place each step;
-        #: :attr:`q` and :attr:`qd` are views of it.
-        self.state = state_array(state, (2, 3), "state")
-        self.q, self.qd = self.state
-        # numpy's stubs give ndarray its buffer protocol (__buffer__) only from Python 3.12 on
-        flat = memoryview(self.state.reshape(6))  # type: ignore[arg-type]
-        self._pack_state = functools.partial(_PACK_STATE, flat, 0)
 
     def set_payload(self, kg: float) -> None:
         """Attach a point-like payload of ``kg`` at the tool flange (0 removes it).

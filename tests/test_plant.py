@@ -174,6 +174,18 @@ def test_the_payload_adds_a_point_mass_at_the_tool_to_the_model(plant) -> None:
         bare.close()
 
 
+@pytest.mark.parametrize("kind", [np.float32, object, int])
+def test_the_mass_matrix_takes_an_array_of_any_real_numbers(plant, kind) -> None:
+    q = np.array([1, -1, 2]) if kind is int else Q.astype(kind)
+    M = plant.mass_matrix(np.array(q, dtype=np.float64))
+    np.testing.assert_array_equal(plant.mass_matrix(q), M)
+
+
+def test_state_storage_of_another_shape_is_refused_by_name() -> None:
+    with pytest.raises(ValueError, match=r"^state storage must be .* of shape \(2, 3\), got "):
+        A460Plant(A460_MOTOR, 1e-3, state=np.zeros((3, 2)))
+
+
 def test_the_mass_matrix_is_the_true_models_with_the_rotor_inertia(plant) -> None:
     model = pin.buildModelFromUrdf(str(TRUE_URDF))
     data = model.createData()
