@@ -247,6 +247,15 @@ def test_a_reset_to_other_than_three_finite_numbers_is_refused_and_changes_nothi
     np.testing.assert_array_equal([[s[0] for s in states], [s[1] for s in states]], before)
 
 
+@pytest.mark.parametrize("kind", [object, int])
+def test_a_reset_takes_arrays_of_any_real_numbers(plant, kind) -> None:
+    q, qd = (np.array([1, -1, 2]), np.array([0, 1, -1])) if kind is int else (Q, Q / 2)
+    plant.reset(q.astype(kind), qd.astype(kind))
+    np.testing.assert_array_equal(plant.state, [q, qd])
+    states = pb.getJointStates(plant.robot, plant.joints, physicsClientId=plant._cid)
+    np.testing.assert_array_equal([[s[0] for s in states], [s[1] for s in states]], [q, qd])
+
+
 def test_a_reset_sets_both_pybullet_and_the_state(plant) -> None:
     plant.reset(Q, np.array([0.1, 0.2, -0.3]))
     np.testing.assert_array_equal(plant.state, [Q, [0.1, 0.2, -0.3]])
