@@ -105,7 +105,7 @@ def _solve_ivp(values, seconds: float, motor: MotorParams = MOTOR_1) -> np.ndarr
     out = []
     for k in range(round(seconds / 1e-3)):
         sol = solve_ivp(_rhs(values, motor, _command(k * 1e-3)), (0.0, 1e-3), y,
-                        method="Radau", rtol=1e-10, atol=1e-12)  # fmt: skip
+                        method="DOP853", rtol=1e-10, atol=1e-12)  # fmt: skip
         y = sol.y[:, -1]
         out.append([y[6], y[1], y[0], y[5]])
     return np.array(out)
@@ -129,11 +129,13 @@ def test_all_effects_off_is_the_ideal_drive_exactly() -> None:
 
 
 def test_single_joint_with_every_effect_matches_solve_ivp_and_converges() -> None:
-    """Radau at rtol 1e-10 on the continuous equations is the reference. At 1 ms the kernel
-    stays within 1 % of the range of the link and motor angles (6.4e-4 of 0.136 rad measured)
-    and of the winding's heating, 10 % of the current's (it lags through L/R = 1 ms); at 0.25 ms
-    every error falls at least 3x (4x measured for the angles): a consistent first-order
-    integration of the same equations (frozen speeds, explicit mechanics)."""
+    """DOP853 at rtol 1e-10 on the continuous equations is the reference: it stays within 6e-10
+    of each range of Radau's at the same tolerances, in a tenth of the time (the equations are
+    not stiff at these values). At 1 ms the kernel stays within 1 % of the range of the link
+    and motor angles (6.4e-4 of 0.136 rad measured) and of the winding's heating, 10 % of the
+    current's (it lags through L/R = 1 ms); at 0.25 ms every error falls at least 3x (4x
+    measured for the angles): a consistent first-order integration of the same equations
+    (frozen speeds, explicit mechanics)."""
     values, seconds = _values(), 0.4
     exact = _solve_ivp(values, seconds)
     coarse = _simulate(values, 1e-3, seconds)
