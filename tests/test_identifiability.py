@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from agents.experiments import calibrate as cal
+from agents.experiments import identifications as ids
 from agents.experiments.commands.identifiability import main
 from agents.experiments.paper import paper_numbers as paper
 from agents.experiments.paper.claims import claims
@@ -33,7 +34,7 @@ from tests.test_sensitivity import _records
 
 
 def _fit(name: str, u: float = 0.3) -> cal.Calibration:
-    bounds = cal.parameters(name=name)
+    bounds = ids.parameters(name=name)
     values = cal.physical(np.full(len(bounds), u), bounds)
     rms: dict[str, list[float] | None] = {"ff": [1.7, 0.9, 1.5], "ct": [1.8, 1.0, 1.9]}
     return cal.Calibration(values, 0.02, rms, [0.1, 0.02], 20, {}, bounds, name)
@@ -47,31 +48,31 @@ def _write(tmp_path: Path, doc: dict, name: str = "plant.json") -> Path:
 
 def test_every_identification_is_bounded_inside_the_typical_ranges() -> None:
     typical = json.loads(preset_path(cal.BASE_PRESET).read_text())["parameters"]
-    for ident in cal.IDENTIFICATIONS.values():
+    for ident in ids.IDENTIFICATIONS.values():
         for b in ident.effects:
             lo, hi = typical[b.parameter]["typical"]
             assert lo <= b.low < b.high <= hi, (ident.name, b.name)
         assert [b.name for b in ident.bounds()][-3:] == ["kp_1", "kp_2", "kp_3"]
     # four alternatives beside the shipped one, three with an effect a map cannot represent
-    assert len(cal.IDENTIFICATIONS) >= 5
-    assert sum(bool(i.memory) for i in cal.IDENTIFICATIONS.values()) >= 2
-    assert cal.parameters() == cal.PARAMETERS == cal.IDENTIFICATIONS["friction"].bounds()
+    assert len(ids.IDENTIFICATIONS) >= 5
+    assert sum(bool(i.memory) for i in ids.IDENTIFICATIONS.values()) >= 2
+    assert ids.parameters() == ids.PARAMETERS == ids.IDENTIFICATIONS["friction"].bounds()
 
 
 def test_an_identification_is_checked_when_made() -> None:
-    one = cal.Bound("stiffness_1", 1.0, 2.0, "N m/rad", "x", "stiffness", 0)
+    one = ids.Bound("stiffness_1", 1.0, 2.0, "N m/rad", "x", "stiffness", 0)
     with pytest.raises(ValueError, match="stiffness must be bounded as one value or on joints"):
-        cal.Identification("partial", "x", (one,))
+        ids.Identification("partial", "x", (one,))
     with pytest.raises(ValueError, match="names no plant parameter"):
-        cal.Identification("gain", "x", (cal.Bound("kp_1", 1.0, 2.0, "V/rad", "x"),))
+        ids.Identification("gain", "x", (ids.Bound("kp_1", 1.0, 2.0, "V/rad", "x"),))
     with pytest.raises(ValueError, match="memory='no such' is not one of"):
-        cal.Identification("m", "x", cal.IDENTIFICATIONS["friction"].effects, memory="no such")
+        ids.Identification("m", "x", ids.IDENTIFICATIONS["friction"].effects, memory="no such")
     with pytest.raises(ValueError, match=r"identification='nope' must be one of \['friction'"):
-        cal.parameters(name="nope")
+        ids.parameters(name="nope")
 
 
 def test_the_plant_of_an_alternative_sets_exactly_its_effects() -> None:
-    bounds = cal.parameters(name="compliance")
+    bounds = ids.parameters(name="compliance")
     values = cal.physical(np.linspace(0.0, 1.0, len(bounds)), bounds)
     plant = cal.plant_of(values, bounds)
     assert plant == {
@@ -139,7 +140,7 @@ def test_a_malformed_fit_is_refused_naming_the_field(tmp_path, change, message) 
 
 
 def _item(name: str, cost: float, rms_scale: float = 1.0, kp: float = 100.0) -> Identified:
-    values = {b.name: (b.low + b.high) / 2 for b in cal.parameters(name=name)}
+    values = {b.name: (b.low + b.high) / 2 for b in ids.parameters(name=name)}
     values["kp_1"] = kp
     rms = {k: [v * rms_scale for v in t] for k, t in cal.TARGETS.items()}
     return Identified(name, f"{name}.json", values, cost, rms)
@@ -166,7 +167,7 @@ def test_the_identifications_table_has_every_column_asked_for(tmp_path) -> None:
     assert [r["name"] for r in rows] == ["friction", "compliance"]
     assert rows[0]["stiffness_1"] == "" and rows[1]["joint_coulomb_1"] == "5"
     assert float(rows[1]["stiffness_1"]) == pytest.approx((3000.0 + 6700.0) / 2)
-    assert rows[1]["free_parameters"].split() == [b.name for b in cal.parameters(name="compliance")]
+    assert rows[1]["free_parameters"].split() == [b.name for b in ids.parameters(name="compliance")]
     assert [float(rows[0][f"ff_{j}"]) for j in (1, 2, 3)] == list(cal.TARGETS["ff"])
     assert float(rows[0]["ct_3"]) == cal.TARGETS["ct"][2] and rows[0]["within_15pct"] == "yes"
     assert float(rows[1]["cost"]) == 0.02
@@ -244,14 +245,14 @@ def test_the_summary_leaves_out_what_does_not_fit_table1() -> None:
 
 def test_a_fit_can_start_at_an_earlier_identification() -> None:
     doc = json.loads(preset_path("paper").read_text())
-    bounds = cal.parameters(name="amplifier")
+    bounds = ids.parameters(name="amplifier")
     start = cal.physical(cal.start_point("paper", bounds), bounds)
     assert [start[f"joint_coulomb_{j}"] for j in (1, 2, 3)] == pytest.approx(
         doc["parameters"]["joint_coulomb"]["value"]
     )
     assert [start[f"kp_{j}"] for j in (1, 2, 3)] == pytest.approx(doc["gains"]["kp"])
     assert start["gain_error_2"] == pytest.approx(doc["parameters"]["gain_error"]["value"][1])
-    soft = cal.parameters(name="compliance")  # paper's 10000 N m/rad is above the bound: clipped
+    soft = ids.parameters(name="compliance")  # paper's 10000 N m/rad is above the bound: clipped
     assert cal.physical(cal.start_point("paper", soft), soft)["stiffness_1"] == 6700.0
     with pytest.raises(ValueError, match="start='literature' needs a gains entry"):
         cal.start_point("literature", bounds)

@@ -9,26 +9,27 @@ import numpy as np
 import pytest
 
 from agents.experiments import calibrate as cal
+from agents.experiments import identifications as ids
 from agents.experiments.commands.calibrate import build_parser, main
 from crs_gym.presets import load_plant, preset_path
 
 
 def test_unit_cube_maps_onto_the_bounds() -> None:
-    n = len(cal.PARAMETERS)
+    n = len(ids.PARAMETERS)
     low, high = cal.physical(np.zeros(n)), cal.physical(np.ones(n))
-    for b in cal.PARAMETERS:
+    for b in ids.PARAMETERS:
         assert (low[b.name], high[b.name]) == (b.low, b.high)
     clipped = cal.physical(np.full(n, 2.0))  # CMA-ES may step outside: clipped to the bound
-    assert all(clipped[b.name] == b.high for b in cal.PARAMETERS)
+    assert all(clipped[b.name] == b.high for b in ids.PARAMETERS)
     with pytest.raises(ValueError, match=f"x must hold {n} numbers"):
         cal.physical([0.5, 0.5])
 
 
 def test_the_gain_bound_is_an_option_and_reaches_the_preset(tmp_path, capsys) -> None:
-    wide = cal.parameters(800.0)
+    wide = ids.parameters(800.0)
     assert [b.high for b in wide if b.name.startswith("kp_")] == [800.0] * 3
     assert [b for b in wide if not b.name.startswith("kp_")] == [
-        b for b in cal.PARAMETERS if not b.name.startswith("kp_")
+        b for b in ids.PARAMETERS if not b.name.startswith("kp_")
     ]
     assert cal.physical(np.ones(len(wide)), wide)["kp_2"] == 800.0
     values = cal.physical(np.full(len(wide), 0.5), wide)
@@ -36,18 +37,18 @@ def test_the_gain_bound_is_an_option_and_reaches_the_preset(tmp_path, capsys) ->
     assert "within [25, 800] V/rad" in cal.preset_document(fit)["gains"]["source"]
     assert "| kp_1 | 412.5 | [25, 800] |" in cal.report_markdown(fit)
     with pytest.raises(ValueError, match=r"kp_max=20.0 must be a finite gain above 25 V/rad"):
-        cal.parameters(20.0)
+        ids.parameters(20.0)
     rc = main(["--kp-max", "20", "--generations", "1", "--out-plant", str(tmp_path / "p.json"),
                "--out-report", str(tmp_path / "r.md")])  # fmt: skip
     assert rc == 2 and "kp_max=20.0 must be a finite gain" in capsys.readouterr().err
     assert not (tmp_path / "p.json").exists()
     parser_default = next(a.default for a in build_parser()._actions if a.dest == "kp_max")
-    assert parser_default == cal.KP_MAX
+    assert parser_default == ids.KP_MAX
 
 
 def test_every_bound_lies_in_the_typical_range_the_base_preset_documents() -> None:
     doc = json.loads(preset_path(cal.BASE_PRESET).read_text())["parameters"]
-    for b in cal.PARAMETERS:
+    for b in ids.PARAMETERS:
         key = b.name.rsplit("_", 1)[0] if b.name.startswith("joint_coulomb") else b.name
         if key in doc:
             lo, hi = doc[key]["typical"]
@@ -55,7 +56,7 @@ def test_every_bound_lies_in_the_typical_range_the_base_preset_documents() -> No
 
 
 def _fit() -> cal.Calibration:
-    values = cal.physical(np.linspace(0.1, 0.9, len(cal.PARAMETERS)))
+    values = cal.physical(np.linspace(0.1, 0.9, len(ids.PARAMETERS)))
     rms = {"ff": [1.0, 1.0, 1.0], "ct": None}
     return cal.Calibration(values, 0.5, rms, [0.9, 0.5], 16, {"no compute delay": rms})
 

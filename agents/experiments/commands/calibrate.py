@@ -26,8 +26,9 @@ from agents.optional import require
 
 def _handle(args: argparse.Namespace) -> int:
     from agents.experiments import calibrate as cal
+    from agents.experiments.identifications import identification
 
-    cal.identification(args.identification)  # an unknown name fails before any work
+    identification(args.identification)  # an unknown name fails before any work
     plant_path = check_output_path(args.out_plant)
     report_path = check_output_path(args.out_report)
     require("cma", "crs-gym calibrate")  # before the progress bar: no half-started run
@@ -69,7 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--identification",
         default="friction",
         help="which effects are free: friction (the paper preset's), link-friction, "
-        "presliding, compliance or amplifier (agents.experiments.calibrate.IDENTIFICATIONS)",
+        "presliding, compliance or amplifier (agents.experiments.identifications.IDENTIFICATIONS)",
     )
     parser.add_argument(
         "--start",

@@ -2,7 +2,7 @@
 
 Table 1's six numbers (FF's and CT's joint errors) are the only measurements the plant is
 fitted to. Several plants fit them, each with other effects free (an
-:class:`~agents.experiments.calibrate.Identification`: ``crs-gym calibrate --identification
+:class:`~agents.experiments.identifications.Identification`: ``crs-gym calibrate --identification
 NAME``): friction alone, LuGre's presliding memory, the flexspline's compliance, the
 amplifier's lag... Some of those effects a ``(q, q̇, q̈)`` map cannot represent, so a learner
 such as LWPR-FF may remove more or less of the error on one plant than on another.
@@ -36,6 +36,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from agents.experiments import calibrate as cal
+from agents.experiments import identifications as ids
 from agents.experiments.paper import paper_numbers as paper
 from agents.experiments.paper.claims import INITS, Claim, claims
 from agents.experiments.paper.records import Series
@@ -70,7 +71,7 @@ OUTPUTS = (
 class Identified:
     """A plant fitted to Table 1 (a plant file written by ``crs-gym calibrate``).
 
-    :param name: its identification (:data:`agents.experiments.calibrate.IDENTIFICATIONS`).
+    :param name: its identification (:data:`agents.experiments.identifications.IDENTIFICATIONS`).
     :param plant: the env's ``plant`` argument: a preset name or the file's path.
     :param values: fitted parameter -> value, in the identification's order (gains last).
     :param cost: Table 1 cost at the fit.
@@ -84,9 +85,9 @@ class Identified:
     rms: dict[str, list[float]]
 
     @property
-    def bounds(self) -> tuple[cal.Bound, ...]:
+    def bounds(self) -> tuple[ids.Bound, ...]:
         """The fitted parameters' bounds (the default gain bound)."""
-        return cal.parameters(name=self.name)
+        return ids.parameters(name=self.name)
 
     @property
     def residuals(self) -> list[float]:
@@ -121,10 +122,10 @@ def read_identified(plant: str | Path) -> Identified:
     path = preset_path(str(plant)) if str(plant) in PRESETS else Path(plant)
     doc = read_plant_file(path)
     where = f"plant file {str(path)!r}"
-    entry = doc.get("identification", {"name": cal.DEFAULT_IDENTIFICATION})
-    if not (isinstance(entry, dict) and entry.get("name") in cal.IDENTIFICATIONS):
+    entry = doc.get("identification", {"name": ids.DEFAULT_IDENTIFICATION})
+    if not (isinstance(entry, dict) and entry.get("name") in ids.IDENTIFICATIONS):
         raise ValueError(f"{where}: identification={entry!r} must name one of "
-                         f"{list(cal.IDENTIFICATIONS)}")  # fmt: skip
+                         f"{list(ids.IDENTIFICATIONS)}")  # fmt: skip
     name = str(entry["name"])
     fit, gains = doc.get("fit"), doc.get("gains")
     if not (isinstance(fit, dict) and isinstance(gains, dict)):
@@ -136,7 +137,7 @@ def read_identified(plant: str | Path) -> Identified:
             raise ValueError(f"{where}: fit.rms.{key}={got!r} must be 3 numbers (deg)")
         rms[key] = [_number(where, f"fit.rms.{key}[{j}]", v) for j, v in enumerate(got)]
     values: dict[str, float] = {}
-    for b in cal.parameters(name=name):
+    for b in ids.parameters(name=name):
         if b.parameter is None:
             kp = gains.get("kp")
             value = kp[b.joint or 0] if isinstance(kp, list) and len(kp) == 3 else kp
