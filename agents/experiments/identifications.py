@@ -128,8 +128,9 @@ _COULOMB = tuple(_per_joint("joint_coulomb", 0.0, 10.0, "N m", "link-side Coulom
 
 #: The identifications, the shipped preset's first. Every bound is the ``literature`` preset's
 #: typical range of its parameter or inside it (a test checks it); the gains are free in each.
-#: ``presliding`` and ``compliance`` bound their effect to the large end of its range, so that
-#: it carries a part of Table 1: the map asks what such a plant predicts. Written, with the
+#: ``presliding``, ``compliance`` and ``thermal`` bound their effect to the large end of its
+#: range, so that it carries a part of Table 1 or of the runs after it: the map asks what such a
+#: plant predicts. Written, with the
 #: fits' settings (``--start paper --sigma 0.15``), before any held-out run of the alternatives.
 IDENTIFICATIONS: dict[str, Identification] = {
     i.name: i
@@ -196,6 +197,21 @@ IDENTIFICATIONS: dict[str, Identification] = {
                 _LOSS,
             ),
             memory="no amplifier lag",
+        ),
+        Identification(
+            "thermal",
+            "the friction set with the windings heating fast: thermal resistance at least the "
+            "literature's (8-20 K/W) and capacity at most its (10-40 J/K), a time constant of "
+            "80-800 s; the resistance drifts over the run, which a (q, q̇, q̈) map cannot "
+            "represent",
+            (
+                *_COULOMB,
+                _all_joints("thermal_resistance", 8.0, 20.0, "K/W", "winding thermal resistance"),
+                _all_joints("thermal_capacity", 10.0, 40.0, "J/K", "winding thermal capacity"),
+                _DEAD_ZONE,
+                _LOSS,
+            ),
+            memory="no thermal drift",
         ),
     )
 }

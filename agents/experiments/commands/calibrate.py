@@ -70,7 +70,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--identification",
         default="friction",
         help="which effects are free: friction (the paper preset's), link-friction, "
-        "presliding, compliance or amplifier (agents.experiments.identifications.IDENTIFICATIONS)",
+        "presliding, compliance, amplifier or thermal "
+        "(agents.experiments.identifications.IDENTIFICATIONS)",
     )
     parser.add_argument(
         "--start",
