@@ -45,13 +45,12 @@ from agents.experiments.paper.sensitivity import (
     SEP,
     claims_figure,
     claims_grid,
-    member_series,
+    run_study,
     study_plan,
     table1_residuals,
 )
 from agents.experiments.paper.tables import Table
 from agents.experiments.plotting import OKABE_ITO, save_figure
-from agents.experiments.sweep import run_sweep
 from agents.files import atomic_write_text
 from crs_gym.presets import PRESETS, preset_path, read_plant_file
 
@@ -289,14 +288,7 @@ def run_identifiability(
     if not items or len(set(names)) != len(names) or any(SEP in n for n in names):
         raise ValueError(f"identifications must be distinct and at least one: {names}")
     settings = {i.name: replace(base, plant=i.plant, gains=plant_gains(i.plant)) for i in items}
-    study = study_plan(settings)
-    sweep = run_sweep(study.specs, out, backend, workers, address, resume=resume, store=False)
-    if sweep.failures:
-        raise RuntimeError(
-            f"{len(sweep.failures)} of {len(study.specs)} runs failed:\n"
-            + "\n".join(sweep.failures)
-        )
-    series_by = member_series(sweep.records, study.members)
+    series_by = run_study(study_plan(settings), out, workers, backend, address, resume)
     checked = {name: claims(series) for name, series in series_by.items()}
     identifications_table(items).write(out / "identifications")
     claims_long(checked).write(out / "claims")

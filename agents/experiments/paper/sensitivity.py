@@ -214,6 +214,28 @@ def member_series(
     }  # fmt: skip
 
 
+def run_study(
+    study: SensitivityPlan,
+    out: Path,
+    workers: int = 2,
+    backend: str = "local",
+    address: str | None = None,
+    resume: bool = False,
+) -> dict[str, dict[str, Series]]:
+    """Run a study's runs in one sweep into ``out`` (records only, no store) and return each
+    member's runs as arrays (:func:`member_series`).
+
+    :raises RuntimeError: naming the runs that failed, after the rest finished and were saved.
+    """
+    sweep = run_sweep(study.specs, out, backend, workers, address, resume=resume, store=False)
+    if sweep.failures:
+        raise RuntimeError(
+            f"{len(sweep.failures)} of {len(study.specs)} runs failed:\n"
+            + "\n".join(sweep.failures)
+        )
+    return member_series(sweep.records, study.members)
+
+
 def _cell(c: Claim) -> str:
     unit = "" if c.unit == "ratio" else f" {c.unit}"
     return ("yes " if c.holds else "**no** ") + f"{c.margin:+.3g}{unit}"
@@ -334,14 +356,7 @@ def run_sensitivity(
     :return: variant name -> its checked claims.
     :raises RuntimeError: naming the runs that failed, after the rest finished and were saved.
     """
-    study = sensitivity_plan(base, variants)
-    sweep = run_sweep(study.specs, out, backend, workers, address, resume=resume, store=False)
-    if sweep.failures:
-        raise RuntimeError(
-            f"{len(sweep.failures)} of {len(study.specs)} runs failed:\n"
-            + "\n".join(sweep.failures)
-        )
-    series_by = member_series(sweep.records, study.members)
+    series_by = run_study(sensitivity_plan(base, variants), out, workers, backend, address, resume)
     checked = {name: claims(series) for name, series in series_by.items()}
     table1 = {name: table1_residuals(series) for name, series in series_by.items()}
     sensitivity_table(checked, variants, table1).write(out / "sensitivity")
