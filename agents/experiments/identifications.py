@@ -200,14 +200,14 @@ IDENTIFICATIONS: dict[str, Identification] = {
         ),
         Identification(
             "thermal",
-            "the friction set with the windings heating fast: thermal resistance at least the "
-            "literature's (8-20 K/W) and capacity at most its (10-40 J/K), a time constant of "
-            "80-800 s; the resistance drifts over the run, which a (q, q̇, q̈) map cannot "
-            "represent",
+            "the friction set with the windings heating fast: thermal resistance 12-20 K/W and "
+            "capacity 10-20 J/K (the literature's 8 and 40 excluded: the upper and lower ends "
+            "of the typical ranges), a time constant of 120-400 s; the resistance drifts over "
+            "the run, which a (q, q̇, q̈) map cannot represent",
             (
                 *_COULOMB,
-                _all_joints("thermal_resistance", 8.0, 20.0, "K/W", "winding thermal resistance"),
-                _all_joints("thermal_capacity", 10.0, 40.0, "J/K", "winding thermal capacity"),
+                _all_joints("thermal_resistance", 12.0, 20.0, "K/W", "winding thermal resistance"),
+                _all_joints("thermal_capacity", 10.0, 20.0, "J/K", "winding thermal capacity"),
                 _DEAD_ZONE,
                 _LOSS,
             ),
