@@ -61,6 +61,7 @@ nav:
       - The paper plant: reproduction/paper.md
       - What it shows: reproduction/analysis.md
       - The ideal plant: reproduction/ideal.md
+      - Identifiability: reproduction/identifiability.md
       - Sensitivity: reproduction/sensitivity.md
       - Sensitivity variants: reproduction/sensitivity-variants.md
       - Calibration: reproduction/calibration.md

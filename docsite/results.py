@@ -47,6 +47,11 @@ RESULT_PAGES: tuple[ResultPage, ...] = (
     ResultPage("reproduction/sensitivity-variants.md", "results/sensitivity/variants.md",
                "Sensitivity: the variants", "`results/sensitivity/variants.md`, written by "
                "`crs-gym sensitivity`."),
+    ResultPage("reproduction/identifiability.md", "results/identifiability/identifiability.md",
+               "Identifiability: what Table 1 determines",
+               "`results/identifiability/identifiability.md`, written by `crs-gym "
+               "identifiability` from the fits of `crs-gym calibrate --identification` "
+               "(`results/identifiability/fits/`)."),
     ResultPage("reproduction/calibration.md", "results/calibration/report.md",
                "Calibration report", "`results/calibration/report.md`, written by "
                "`crs-gym calibrate`."),

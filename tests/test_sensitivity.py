@@ -135,7 +135,8 @@ def test_a_small_study_runs_end_to_end(tmp_path: Path) -> None:
     assert all(len(cs) == 19 for cs in checked.values())
     assert all(np.isfinite(c.margin) for cs in checked.values() for c in cs)
     table = (tmp_path / "sensitivity.md").read_text()
-    assert table.count("\n") == 19 + 3  # header, rule, 19 claims, the count
+    assert table.count("\n") == 19 + 4  # header, rule, Table 1's fit, 19 claims, the count
+    assert table.splitlines()[2].startswith("| Table 1: the largest of the six residuals")
     assert (tmp_path / "sensitivity.png").stat().st_size > 0
     records = [json.loads(p.read_text()) for p in (tmp_path / "runs").glob("*.json")]
     assert len(records) == 12
