@@ -144,24 +144,39 @@ def cost(x: Sequence[float] | NDArray[np.float64], bounds: tuple[Bound, ...] = P
     return cost_of(measure(physical(x, bounds), bounds=bounds))
 
 
-def start_point(plant: str, bounds: tuple[Bound, ...] = PARAMETERS) -> NDArray[np.float64]:
-    """The unit-cube point (clipped to the bounds) of plant ``plant``'s own values of ``bounds``:
-    each plant parameter from the plant (a preset name or file), each gain from its ``gains``
-    entry. A fit started there begins at an earlier identification.
+def plant_values(
+    plant: str, bounds: tuple[Bound, ...] = PARAMETERS, label: str = "plant"
+) -> dict[str, float]:
+    """Plant ``plant``'s own values of ``bounds`` (a preset name or a plant file): each plant
+    parameter from the plant, each gain from its ``gains`` entry.
 
-    :raises ValueError: for a plant without a ``gains`` entry of three ``kp``.
+    :param label: names the argument in the message.
+    :raises ValueError: for a plant without a ``gains`` entry of three finite ``kp``.
     """
     _, values = load_plant(plant)
     doc = read_plant_file(preset_path(plant) if plant in PRESETS else plant)
     kp = doc.get("gains", {}).get("kp") if isinstance(doc.get("gains"), dict) else None
-    if not (isinstance(kp, list) and len(kp) == len(JOINTS)):
-        raise ValueError(f"start={plant!r} needs a gains entry with {len(JOINTS)} kp values")
-    point = []
+    if not (isinstance(kp, list) and len(kp) == len(JOINTS)
+            and all(not isinstance(k, bool) and isinstance(k, int | float) and np.isfinite(k)
+                    for k in kp)):  # fmt: skip
+        raise ValueError(f"{label}={plant!r} needs a gains entry with {len(JOINTS)} kp values")
+    out = {}
     for b in bounds:
         j = b.joint if b.joint is not None else 0
-        v = float(kp[j] if b.parameter is None else values[b.parameter][j])
-        point.append(min(max((v - b.low) / (b.high - b.low), 0.0), 1.0))
-    return np.array(point)
+        out[b.name] = float(kp[j] if b.parameter is None else values[b.parameter][j])
+    return out
+
+
+def start_point(plant: str, bounds: tuple[Bound, ...] = PARAMETERS) -> NDArray[np.float64]:
+    """The unit-cube point of :func:`plant_values`, clipped to the bounds: a fit started there
+    begins at an earlier identification.
+
+    :raises ValueError: for a plant without a ``gains`` entry of three ``kp``.
+    """
+    values = plant_values(plant, bounds, label="start")
+    unit = [(values[b.name] - b.low) / (b.high - b.low) for b in bounds]
+    point: NDArray[np.float64] = np.clip(np.array(unit, dtype=np.float64), 0.0, 1.0)
+    return point
 
 
 def _measure_change(

@@ -135,16 +135,7 @@ def read_identified(plant: str | Path) -> Identified:
         if not (isinstance(got, list) and len(got) == 3):
             raise ValueError(f"{where}: fit.rms.{key}={got!r} must be 3 numbers (deg)")
         rms[key] = [_number(where, f"fit.rms.{key}[{j}]", v) for j, v in enumerate(got)]
-    values: dict[str, float] = {}
-    for b in ids.parameters(name=name):
-        if b.parameter is None:
-            kp = gains.get("kp")
-            value = kp[b.joint or 0] if isinstance(kp, list) and len(kp) == 3 else kp
-        else:
-            value = doc["parameters"][b.parameter]["value"]
-            if isinstance(value, list):
-                value = value[b.joint if b.joint is not None else 0]
-        values[b.name] = _number(where, b.name, value)
+    values = cal.plant_values(str(path), ids.parameters(name=name))
     return Identified(name, str(plant), values, _number(where, "fit.cost", fit.get("cost")), rms)
 
 
