@@ -12,8 +12,8 @@ from agents.base import Agent, ControlSpec, Obs, Volts, split_obs
 #: Proportional gains (V/rad) per joint [waist, shoulder, elbow]: the ones chosen with the
 #: default ``paper`` plant, fitted with it to the paper's Table 1 by ``crs-gym calibrate``
 #: (``crs_gym/data/plants/paper.json``, its ``gains`` entry). With the drive's 4 N m/V
-#: (N Kt / R) they are joint stiffnesses of about 590 / 1820 / 730 N m/rad.
-KP_DEFAULT = (147.0, 454.9, 182.7)
+#: (N Kt / R) they are joint stiffnesses of about 580 / 1840 / 760 N m/rad.
+KP_DEFAULT = (145.6, 458.8, 188.8)
 #: Derivative gains (V s/rad), not fitted (Table 1 barely depends on them): with the motors'
 #: back-EMF damping (Kt Ke N^2 / R = 40 N m s/rad) the loops are well damped; higher gains
 #: amplify the encoder's differentiation noise (one count per ms is 0.016 rad/s).
