@@ -44,6 +44,17 @@ PAYLOAD_RADIUS = 0.03
 MAX_PAYLOAD_KG = 10.0
 
 
+def _reals(values: NDArray[np.generic]) -> NDArray[np.float64] | None:
+    """``values`` as float64 if every element is a real number (not a string, not a bool), else
+    None."""
+    kind = values.dtype.kind
+    if kind == "O":
+        real = all(isinstance(v, (int, float, np.integer, np.floating))
+                   and not isinstance(v, bool) for v in values.ravel())  # fmt: skip
+        kind = "f" if real else "O"
+    return values.astype(np.float64) if kind in "iuf" else None
+
+
 def load_arm(cid: int, urdf: str | Path = TRUE_URDF) -> tuple[int, list[int], int]:
     """Load the arm into PyBullet client ``cid`` as the plant simulates it: fixed base, the
     URDF's own inertias (``URDF_USE_INERTIA_FROM_FILE``), no link or joint damping, even where
@@ -153,17 +164,21 @@ class A460Plant:
     def reset(self, q: NDArray[np.float64], qd: NDArray[np.float64]) -> None:
         """Put the arm at ``q`` (rad) moving at ``qd`` (rad/s).
 
-        :raises ValueError: unless each is three finite numbers; the plant is left as it was.
+        :raises ValueError: unless each is three finite real numbers (not strings or booleans);
+            the plant is left as it was.
         """
-        q, qd = np.asarray(q, dtype=np.float64), np.asarray(qd, dtype=np.float64)
-        if q.shape != (3,) or qd.shape != (3,) or not np.isfinite([q, qd]).all():
+        given_q, given_qd = np.asarray(q), np.asarray(qd)
+        new_q, new_qd = _reals(given_q), _reals(given_qd)
+        if (new_q is None or new_qd is None or new_q.shape != (3,) or new_qd.shape != (3,)
+                or not np.isfinite([new_q, new_qd]).all()):  # fmt: skip
             raise ValueError(
-                f"reset needs q and qd of three finite numbers each, got q={q!r} and qd={qd!r}"
+                "reset needs q and qd of three finite numbers each, "
+                f"got q={given_q!r} and qd={given_qd!r}"
             )
         for j, joint in enumerate(self.joints):
-            self.client.resetJointState(self.robot, joint, q[j], qd[j])
-        self.q[:] = q
-        self.qd[:] = qd
+            self.client.resetJointState(self.robot, joint, new_q[j], new_qd[j])
+        self.q[:] = new_q
+        self.qd[:] = new_qd
 
     def step(self, tau: NDArray[np.float64]) -> None:
         """Apply joint torques ``tau`` (3 floats) for one step; updates :attr:`state`."""

@@ -165,14 +165,16 @@ def _agents_section(data: dict[str, Any]) -> list[str]:
     for agent in data["agents"]:
         rfs = "–" if agent["num_rfs"] is None else " / ".join(str(n) for n in agent["num_rfs"])
         rows.append([agent["label"], f"{agent['agent_median_us']:.1f}",
-                     f"{agent['env_median_us']:.1f}", f"{agent['total_median_us']:.1f}",
+                     f"{agent['agent_p99_us']:.1f}", f"{agent['env_median_us']:.1f}",
+                     f"{agent['total_median_us']:.1f}",
                      f"{agent['total_q1_us']:.1f}-{agent['total_q3_us']:.1f}",
                      f"{agent['total_max_chunk_us']:,.1f}", rfs])  # fmt: skip
     return [
         "## Agents per control step (`crs-gym benchmark agents`)\n",
         f"CPU µs per 1 ms step on `{data['env_id']}`, {data['n_cycles']} cycle(s), medians over "
         f"{data['chunk']}-step chunks; the real-time budget is {data['budget_us']:,.0f} µs.\n",
-        *_rows(["agent", "act + observe", "env step", "total", "total, quartiles",
+        *_rows(["agent", "act + observe", "act + observe, p99 of steps", "env step", "total",
+                "total, quartiles",
                 "slowest chunk", "RFs per output"], rows),
     ]  # fmt: skip
 

@@ -77,7 +77,8 @@ def test_the_benchmark_tables_are_the_json_files() -> None:
         assert f"| {case['case']} |" in text
         assert f"{case['ratio']['updates_per_s_batch']:.2f}" in text
     for agent in agents["agents"]:
-        assert f"| {agent['label']} | {agent['agent_median_us']:.1f} |" in text
+        row = f"| {agent['label']} | {agent['agent_median_us']:.1f} | {agent['agent_p99_us']:.1f} |"
+        assert row in text
 
 
 def test_the_cli_page_shows_every_helps_measured_time() -> None:

@@ -12,7 +12,7 @@ import pytest
 
 from agents.experiments import calibrate as cal
 from agents.experiments import identifications as ids
-from agents.experiments.commands.identifiability import main
+from agents.experiments.commands.identifiability import default_plants, main
 from agents.experiments.paper import paper_numbers as paper
 from agents.experiments.paper.claims import claims
 from agents.experiments.paper.identifiability import (
@@ -110,16 +110,27 @@ def test_a_fitted_alternative_is_written_and_read_back(tmp_path) -> None:
     assert "| no thermal drift | 1.700" in report and "In bold: the change that removes" in report
 
 
-def test_the_shipped_preset_is_the_friction_identification_and_fits_table1() -> None:
+def test_the_shipped_preset_is_the_presliding_identification_and_fits_table1() -> None:
     doc = json.loads(preset_path("paper").read_text())
     got = read_identified("paper")
-    assert got.name == "friction" and got.plant == "paper"
+    assert got.name == "presliding" and got.plant == "paper"
+    assert got.values["lugre_sigma0"] == doc["parameters"]["lugre_sigma0"]["value"]
     assert got.values["joint_coulomb_2"] == doc["parameters"]["joint_coulomb"]["value"][1]
     assert got.values["kp_3"] == doc["gains"]["kp"][2]
     want = [(doc["fit"]["rms"][k][j] - t[j]) / t[j] for k, t in cal.TARGETS.items()
             for j in range(3)]  # fmt: skip
     assert got.residuals == pytest.approx(want)
     assert max(abs(r) for r in want) < 0.15 and got.fits_table1 and got.in_bounds
+
+
+def test_the_shipped_default_is_the_criterions_choice_among_the_maps_plants() -> None:
+    items = [read_identified(p) for p in default_plants()]
+    names = sorted(i.name for i in items)
+    assert names == sorted(["presliding", "friction", "link-friction", "compliance", "thermal"])
+    chosen = choose_default(items)
+    # the criterion, by hand: the lowest cost of those within ±15 % on all six, in bounds
+    fitting = [i for i in items if max(abs(r) for r in i.residuals) <= 0.15 and i.in_bounds]
+    assert chosen.plant == "paper" and chosen.cost == min(i.cost for i in fitting)
 
 
 @pytest.mark.parametrize(

@@ -17,7 +17,7 @@ from agents.babbling import BabblingData
 from agents.experiments.babbling import collect_babbling
 from agents.experiments.paper import Settings, plan
 from agents.experiments.paper.babbling_model import babbling_model_report, report_markdown
-from agents.experiments.paper.learners import plan_learners
+from agents.experiments.paper.learners import COMPUTE, plan_learners
 from agents.experiments.paper.reproduce import reproduce
 from agents.experiments.paper.runs import POLICY_DIR, Residuals, residual_policies
 from agents.experiments.paper.summary import (
@@ -157,6 +157,11 @@ def test_tables_hold_the_runs_numbers(tiny) -> None:
         assert row[:2] == [f"{e:.2f}" for e in errors]
         assert row[2] == ("LWPR-FF" if errors[0] <= errors[1] else "I-SSGPR-FF")
         assert row[3] == f"{max(errors) / min(errors):.2f}x"
+    compute = verdicts[COMPUTE]  # measured after the runs: CPU µs of act + observe
+    p99 = [float(v) for v in compute[:2]]
+    assert all(5.0 < v < 50_000.0 for v in p99)
+    assert compute[2] in ("LWPR-FF", "I-SSGPR-FF")
+    assert float(compute[3].removesuffix("x")) == pytest.approx(max(p99) / min(p99), rel=0.02)
     for label, row in (("issgpr-rbd-circle", "I-SSGPR-FF RBD, frozen, circle"),
                        ("ff-circle", "FF (fixed), circle")):  # fmt: skip
         circle = np.array([c["rms_task_mm"] for c in records[f"{label}_seed0"]["run"]["cycles"]])
@@ -242,8 +247,11 @@ def test_the_ray_backend_gives_the_same_tables(tiny, tmp_path) -> None:
     out = tmp_path / "ray"
     reproduce(TINY, out, workers=2, backend="ray")
     for name in (*TABLE_NAMES, "per_cycle"):
-        suffix = ".csv"
-        assert (out / f"{name}{suffix}").read_text() == (tiny[0] / f"{name}{suffix}").read_text()
+        got, want = ((d / f"{name}.csv").read_text().splitlines() for d in (out, tiny[0]))
+        if name == "learners_verdicts":  # its last row, the compute, is timed afresh
+            assert got[-1].startswith(f'"{COMPUTE}",')
+            got, want = got[:-1], want[:-1]
+        assert got == want
     assert json.loads((out / "run_info.json").read_text())["backend"] == "ray"
 
 

@@ -232,7 +232,9 @@ def test_a_plant_after_another_client_steps_its_own_world(first_client) -> None:
 @pytest.mark.parametrize(
     "q, qd",
     [([0.1, 0.2], [0.0] * 3), ([0.1] * 4, [0.0] * 3), ([0.1] * 3, [0.0] * 2),
-     ([0.1, math.nan, 0.1], [0.0] * 3), ([0.1] * 3, [0.0, 0.0, math.inf])],
+     ([0.1, math.nan, 0.1], [0.0] * 3), ([0.1] * 3, [0.0, 0.0, math.inf]),
+     (["0.1", "0.2", "0.3"], [0.0] * 3), ([0.1] * 3, [True, False, True]),
+     (np.array([0.1, "0.2", 0.3], dtype=object), [0.0] * 3)],
 )  # fmt: skip
 def test_a_reset_to_other_than_three_finite_numbers_is_refused_and_changes_nothing(
     plant, q, qd

@@ -11,6 +11,7 @@ import pytest
 from agents.experiments import calibrate as cal
 from agents.experiments import identifications as ids
 from agents.experiments.commands.calibrate import build_parser, main
+from agents.experiments.paper.identifiability import read_identified
 from crs_gym.presets import load_plant, preset_path
 
 
@@ -76,7 +77,7 @@ def test_written_preset_loads_and_carries_the_fitted_values(tmp_path) -> None:
         np.testing.assert_array_equal(plant[key], base[key])
     doc = json.loads(path.read_text())
     assert "fitted by crs-gym calibrate" in doc["parameters"]["brush_drop"]["source"]
-    assert doc["calibrated"] is True and doc["name"] == "paper"
+    assert doc["calibrated"] is True and doc["name"] == "paper-friction"
     kp = [float(f"{values[f'kp_{j}']:.4g}") for j in (1, 2, 3)]
     assert doc["gains"]["kp"] == kp and doc["gains"]["kd"] == [cal.KD] * 3
     report = cal.report_markdown(fit)
@@ -87,15 +88,12 @@ def test_written_preset_loads_and_carries_the_fitted_values(tmp_path) -> None:
 
 
 def test_the_fitted_plant_reproduces_its_report() -> None:
-    """The shipped paper preset, with the gains in its file, gives the errors its fit reported
-    (to 2 % on each: the report's runs used the gains before rounding them to 4 digits)."""
+    """The shipped paper preset, its identification's values and the gains read from its file,
+    gives the errors its fit reported (to 2 % on each: the report's runs used the gains before
+    rounding them to 4 digits)."""
     doc = json.loads(preset_path("paper").read_text())
-    values = {f"joint_coulomb_{j}": doc["parameters"]["joint_coulomb"]["value"][j - 1]
-              for j in (1, 2, 3)}  # fmt: skip
-    values.update({f"kp_{j}": doc["gains"]["kp"][j - 1] for j in (1, 2, 3)})
-    for key in ("brush_drop", "load_loss"):
-        values[key] = doc["parameters"][key]["value"]
-    rms = cal.measure(values)
+    fit = read_identified("paper")
+    rms = cal.measure(fit.values, bounds=ids.parameters(name=fit.name))
     assert cal.cost_of(rms) == pytest.approx(doc["fit"]["cost"], rel=0.05)
     for name in cal.TARGETS:
         np.testing.assert_allclose(rms[name], doc["fit"]["rms"][name], rtol=0.02)

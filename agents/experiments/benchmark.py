@@ -9,8 +9,11 @@ machine falls on all of them alike. A chunk is timed by this process's CPU time
 (:func:`time.process_time`), which waiting for a core does not count; the agent's share is the
 CPU time of its calls (:func:`time.thread_time` around ``act`` and ``observe``, each reading
 costing well under a microsecond). The figures are the median over the chunks and the largest
-chunk mean; single-step percentiles of the wall clock say more about the machine's other tenants
-than about the code, and are not reported.
+chunk mean, and the 99th percentile of the agent's CPU time per step (``agent_p99_us``): with
+updates at 100 Hz one step in ten carries an update, so the p99 is an update step's cost. A
+thread's CPU time, unlike the wall clock, does not count the time the thread waits for a core,
+so that percentile says little about the machine's other tenants; single-step percentiles of
+the wall clock would, and are not reported.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ class StepTiming:
 
     :param label: case name.
     :param agent_median_us: median over the chunks of act + observe per step.
+    :param agent_p99_us: 99th percentile over the timed steps of act + observe (CPU time).
     :param env_median_us: median of the env step per step (the chunk less the agent's calls).
     :param total_median_us: median of env + act + observe per step.
     :param total_q1_us: first quartile of the same.
@@ -56,6 +60,7 @@ class StepTiming:
 
     label: str
     agent_median_us: float
+    agent_p99_us: float
     env_median_us: float
     total_median_us: float
     total_q1_us: float
@@ -80,11 +85,14 @@ class _Episode:
         self.agent.reset(self.obs)
         self.done = False
         self.chunks: list[tuple[float, float, int]] = []  # (total s, agent s, steps)
+        self.agent_steps: list[float] = []  # agent s of each timed step
         self._advance(_WARMUP)
+        self.agent_steps.clear()
 
     def _advance(self, steps: int) -> tuple[float, int]:
         """Up to ``steps`` steps; the agent's CPU seconds and the steps taken."""
         agent, step, clock = self.agent, self.env.step, time.thread_time
+        record = self.agent_steps.append
         obs, agent_s, n = self.obs, 0.0, 0
         while n < steps and not self.done:
             t0 = clock()
@@ -93,7 +101,9 @@ class _Episode:
             next_obs, reward, terminated, truncated, _ = step(action)
             t2 = clock()
             agent.observe(obs, action, float(reward), next_obs)
-            agent_s += t1 - t0 + clock() - t2
+            this = t1 - t0 + clock() - t2
+            record(this)
+            agent_s += this
             obs, self.done, n = next_obs, terminated or truncated, n + 1
         self.obs = obs
         return agent_s, n
@@ -118,6 +128,7 @@ class _Episode:
         return StepTiming(
             label=label,
             agent_median_us=float(np.median(agent)),
+            agent_p99_us=float(1e6 * np.percentile(self.agent_steps, 99)),
             env_median_us=float(np.median(total - agent)),
             total_median_us=float(median),
             total_q1_us=float(q1),

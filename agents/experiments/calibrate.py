@@ -316,7 +316,7 @@ def preset_document(cal: Calibration) -> dict[str, Any]:
         "unit": "deg, RMS joint error of one figure-8 cycle at Tc 8 s, seed 0",
     }
     ident = identification(cal.identification)
-    doc["name"] = "paper" if ident.name == DEFAULT_IDENTIFICATION else f"paper-{ident.name}"
+    doc["name"] = f"paper-{ident.name}"  # a candidate: the shipped preset is chosen by the map
     doc["calibrated"] = True
     doc["identification"] = {
         "name": ident.name,

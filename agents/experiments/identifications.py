@@ -3,10 +3,11 @@
 An :class:`Identification` names the plant parameters :func:`agents.experiments.calibrate.calibrate`
 fits, each a :class:`Bound` inside the typical range the ``literature`` preset documents for it,
 and the per-joint PD gains (free in every identification: the paper does not state its gains).
-:data:`IDENTIFICATIONS` holds the shipped ``paper`` preset's (``friction``) and the alternatives
-of the identifiability map (:mod:`agents.experiments.paper.identifiability`); :data:`UNFITTED`
-the effects switched off one at a time at a fitted point, which show how much of Table 1 each
-carries.
+:data:`IDENTIFICATIONS` holds the earlier default preset's (``friction``), the shipped ``paper``
+preset's (``presliding``, chosen by the criterion of
+:mod:`agents.experiments.paper.identifiability`) and the other alternatives of that
+identifiability map; :data:`UNFITTED` the effects switched off one at a time at a fitted
+point, which show how much of Table 1 each carries.
 """
 
 from __future__ import annotations
@@ -126,8 +127,9 @@ _DEAD_ZONE = _all_joints("brush_drop", 0.3, 2.0, "V", "brush drop / amplifier de
 _LOSS = _all_joints("load_loss", 0.1, 0.4, "-", "transmission loss (1 - efficiency)")
 _COULOMB = tuple(_per_joint("joint_coulomb", 0.0, 10.0, "N m", "link-side Coulomb friction"))
 
-#: The identifications, the shipped preset's first. Every bound is the ``literature`` preset's
-#: typical range of its parameter or inside it (a test checks it); the gains are free in each.
+#: The identifications, the earlier default preset's first. Every bound is the ``literature``
+#: preset's typical range of its parameter or inside it (a test checks it); the gains are free
+#: in each.
 #: ``presliding``, ``compliance`` and ``thermal`` bound their effect to the large end of its
 #: range, so that it carries a part of Table 1 or of the runs after it: the map asks what such a
 #: plant predicts. Written, with the
@@ -137,7 +139,7 @@ IDENTIFICATIONS: dict[str, Identification] = {
     for i in (
         Identification(
             "friction",
-            "link-side Coulomb friction per joint, dead zone and loss (the shipped paper "
+            "link-side Coulomb friction per joint, dead zone and loss (the earlier default "
             "preset): functions of the velocity and the torque, which a (q, q̇, q̈) map can "
             "represent",
             (*_COULOMB, _DEAD_ZONE, _LOSS),
@@ -215,7 +217,8 @@ IDENTIFICATIONS: dict[str, Identification] = {
         ),
     )
 }
-#: The identification of the shipped ``paper`` preset.
+#: The identification ``crs-gym calibrate`` fits unless told otherwise, the smallest set (the
+#: earlier default preset's); the shipped ``paper`` preset is the ``presliding`` one.
 DEFAULT_IDENTIFICATION = "friction"
 
 

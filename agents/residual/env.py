@@ -23,8 +23,8 @@ from crs_gym.layout import OBS_DIM
 
 #: Scale of the residual (V): the policy's action in [-1, 1] times α is added to the base
 #: voltage. 3 V is what the PD part of FF puts out for an error of 1.2 / 0.4 / 0.9 deg with the
-#: default gains (Kp 147 / 455 / 183 V/rad), the size of FF's joint RMS errors on the figure-8
-#: (1.76 / 0.80 / 1.33 deg on the default plant), so the residual can cancel much of what FF
+#: default gains (Kp 146 / 459 / 189 V/rad), the size of FF's joint RMS errors on the figure-8
+#: (1.78 / 0.76 / 1.29 deg on the default plant), so the residual can cancel much of what FF
 #: leaves while its exploration cannot push the arm far. (Chosen with the first version's
 #: 200 V/rad on every joint, where 3 V was 0.9 deg.)
 ALPHA_DEFAULT = 3.0

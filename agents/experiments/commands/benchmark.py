@@ -96,19 +96,19 @@ def _agents(argv: Sequence[str]) -> int:
             raise ValueError(f"--cycles {args.cycles} and --chunk {args.chunk} must be >= 1")
         check_output_path(args.out)
         rows = benchmark_agents(env_id=args.env, n_cycles=args.cycles, chunk=args.chunk)
-        head = ("agent", "act+obs", "env", "total", "quartiles", "max chunk", "RFs")
-        print(f"{head[0]:<20}{head[1]:>9}{head[2]:>8}{head[3]:>8}{head[4]:>15}{head[5]:>11}"
-              f"  {head[6]}")  # fmt: skip
+        head = ("agent", "act+obs", "p99", "env", "total", "quartiles", "max chunk", "RFs")
+        print(f"{head[0]:<20}{head[1]:>9}{head[2]:>8}{head[3]:>8}{head[4]:>8}{head[5]:>15}"
+              f"{head[6]:>11}  {head[7]}")  # fmt: skip
         for r in rows:
             quartiles = f"{r.total_q1_us:.1f}-{r.total_q3_us:.1f}"
             print(
-                f"{r.label:<20}{r.agent_median_us:>9.1f}{r.env_median_us:>8.1f}"
-                f"{r.total_median_us:>8.1f}{quartiles:>15}{r.total_max_chunk_us:>11.1f}"
-                f"  {r.num_rfs or '-'}"
+                f"{r.label:<20}{r.agent_median_us:>9.1f}{r.agent_p99_us:>8.1f}"
+                f"{r.env_median_us:>8.1f}{r.total_median_us:>8.1f}{quartiles:>15}"
+                f"{r.total_max_chunk_us:>11.1f}  {r.num_rfs or '-'}"
             )
         print(
             f"(CPU us per 1 ms step, medians over chunks of {args.chunk} steps run in turn; "
-            f"real-time budget {BUDGET_US:.0f} us)"
+            f"p99: of act+obs over single steps; real-time budget {BUDGET_US:.0f} us)"
         )
         report = {
             "env_id": args.env,

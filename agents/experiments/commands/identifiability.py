@@ -36,7 +36,8 @@ PLANTS_DIR = Path("results/identifiability/plants")
 
 
 def default_plants() -> list[str]:
-    """``paper`` (the ``friction`` identification) and every plant file in :data:`PLANTS_DIR`."""
+    """``paper`` (the ``presliding`` identification, the default the criterion chose) and every
+    plant file in :data:`PLANTS_DIR`."""
     return ["paper", *sorted(str(p) for p in PLANTS_DIR.glob("*.json"))]
 
 

@@ -113,8 +113,8 @@ def _number(where: str, field: str, value: Any) -> float:
 
 def read_identified(plant: str | Path) -> Identified:
     """The fit in a plant file (or a preset's): which identification, its values, cost and
-    Table 1 errors. A file without an ``identification`` entry is the ``friction`` one (the
-    shipped ``paper`` preset predates the entry).
+    Table 1 errors. A file without an ``identification`` entry is the ``friction`` one (fits
+    made before the entry existed were of that set).
 
     :raises ValueError: for a file whose fit or values are missing or malformed, naming it.
     """

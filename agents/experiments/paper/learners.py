@@ -14,14 +14,21 @@ encoders, like the paper's tables.
 seed-mean average task error (mm) wins, in the first cycle (what the initialisation gives)
 and in the last (what learning reaches); on the payload run the lower error in the payload's
 first cycle (the jump) and in the last cycle (the recovery); on the transfer the lower
-error over the frozen run's cycles. The margin is the loser's error
-over the winner's. Compute per control step is measured by ``crs-gym benchmark agents``, not
-here: these runs share the machine with each other.
+error over the frozen run's cycles; and the lower compute per control step (:data:`COMPUTE`).
+The margin is the loser's figure over the winner's.
+
+The compute row is not read from the learning runs, which share the machine with each other:
+after them, :func:`compute_p99` runs both learners' RBD agents for one figure-8 cycle side by
+side in one process, a chunk of steps each in turn
+(:func:`agents.experiments.benchmark.benchmark_agents`), and takes each one's 99th percentile
+of the CPU time of ``act`` + ``observe`` over single steps. With updates at 100 Hz one step in
+ten updates the model, so the p99 is an update step's cost; LWPR's grows with its receptive
+fields, which one cycle from RBD leaves at the count it reaches there.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
@@ -66,6 +73,24 @@ CRITERIA: tuple[Criterion, ...] = (
     Criterion("payload (RBD): last cycle", "rbd-payload", "last"),
     Criterion("transfer to the circle (RBD, frozen)", "rbd-circle", "all"),
 )
+
+
+#: The compute row's name: CPU time of act + observe per 1 ms step, its 99th percentile.
+COMPUTE = "compute per control step, p99 (µs, RBD, one cycle)"
+
+
+def compute_p99(settings: Settings) -> dict[str, float]:
+    """Each learner's p99 CPU time (µs) of ``act`` + ``observe`` per control step, keyed by its
+    table name: RBD initialisation, the experiment's gains (and LWPR-FF's options), one
+    figure-8 cycle of ``settings.env_id``, both timed side by side (module docstring)."""
+    from agents.experiments.benchmark import benchmark_agents  # the runs do not need it
+
+    gains = dict(settings.gains or {})
+    cases = [
+        (name, agent, {"init": "rbd", **gains} | (settings.lwpr_ff if prefix == "lwpr" else {}))
+        for prefix, (agent, name) in LEARNERS.items()
+    ]
+    return {r.label: r.agent_p99_us for r in benchmark_agents(cases, settings.env_id, 1)}
 
 
 def plan_learners(settings: Settings, seed: int, lwpr_runs: Sequence[RunSpec]) -> list[RunSpec]:
@@ -148,27 +173,49 @@ def learners_table(series: dict[str, Series]) -> Table:
     return Table(["RMS error (mm)", "x", "y", "z", "avg"], rows)
 
 
-def verdicts(series: dict[str, Series], payload_cycle: int) -> list[dict[str, Any]]:
-    """Each criterion of :data:`CRITERIA`: both learners' seed-mean error, the winner and the
-    margin (the other's error over the winner's)."""
+def _verdict(criterion: str, figures: Mapping[str, float]) -> dict[str, Any]:
+    """Lower wins; the margin is the other's figure over the winner's."""
+    winner = min(figures, key=figures.__getitem__)
+    loser = max(figures, key=figures.__getitem__)
+    return {"criterion": criterion, **figures, "winner": winner,
+            "margin": figures[loser] / figures[winner]}  # fmt: skip
+
+
+def verdicts(
+    series: dict[str, Series], payload_cycle: int, compute: Mapping[str, float] | None = None
+) -> list[dict[str, Any]]:
+    """Each criterion of :data:`CRITERIA` (both learners' seed-mean error), then with
+    ``compute`` (:func:`compute_p99`) the :data:`COMPUTE` row: the winner and the margin.
+
+    :raises ValueError: for a ``compute`` without exactly the two learners' figures.
+    """
     out = []
     for c in CRITERIA:
         errors = {
             name: float(_errors(series[f"{prefix}-{c.run}"], c.cycle, payload_cycle).mean())
             for prefix, (_, name) in LEARNERS.items()
         }
-        winner = min(errors, key=errors.__getitem__)
-        loser = max(errors, key=errors.__getitem__)
-        out.append({"criterion": c.name, **errors, "winner": winner,
-                    "margin": errors[loser] / errors[winner]})  # fmt: skip
+        out.append(_verdict(c.name, errors))
+    if compute is not None:
+        names = [name for _, name in LEARNERS.values()]
+        if sorted(compute) != sorted(names):
+            raise ValueError(f"compute={dict(compute)!r} must give the p99 of each of {names}")
+        out.append(_verdict(COMPUTE, {name: float(compute[name]) for name in names}))
     return out
 
 
-def verdicts_table(series: dict[str, Series], payload_cycle: int) -> Table:
-    """:func:`verdicts` as a table, the per-seed spread beside each mean."""
+def verdicts_table(
+    series: dict[str, Series], payload_cycle: int, compute: Mapping[str, float] | None = None
+) -> Table:
+    """:func:`verdicts` as a table, the per-seed spread beside each mean error."""
     rows = []
-    for c, v in zip(CRITERIA, verdicts(series, payload_cycle), strict=True):
-        cells = [pm(_errors(series[f"{p}-{c.run}"], c.cycle, payload_cycle)) for p in LEARNERS]
-        rows.append([c.name, *cells, v["winner"], f"{v['margin']:.2f}x"])
     names = [name for _, name in LEARNERS.values()]
-    return Table(["avg task error (mm)", *names, "lower", "margin"], rows)
+    for i, v in enumerate(verdicts(series, payload_cycle, compute)):
+        if i < len(CRITERIA):
+            c = CRITERIA[i]
+            cells = [pm(_errors(series[f"{p}-{c.run}"], c.cycle, payload_cycle))
+                     for p in LEARNERS]  # fmt: skip
+        else:
+            cells = [f"{v[name]:.0f}" for name in names]
+        rows.append([v["criterion"], *cells, v["winner"], f"{v['margin']:.2f}x"])
+    return Table(["avg task error (mm); compute (µs)", *names, "lower", "margin"], rows)

@@ -34,7 +34,10 @@ def _traces(records: list[RunRecord]) -> dict[str, dict[str, np.ndarray]]:
 
 
 def _tables(
-    series: dict[str, Series], settings: Settings, training: dict[str, Any]
+    series: dict[str, Series],
+    settings: Settings,
+    training: dict[str, Any],
+    compute: dict[str, float] | None = None,
 ) -> tuple[dict[str, tables.Table], list[Claim]]:
     checked = claims(series)
     payload_checked = payload_claims(series, settings.payload_cycle)
@@ -50,7 +53,7 @@ def _tables(
     }
     if settings.learners:
         out["learners"] = learners.learners_table(series)
-        out["learners_verdicts"] = learners.verdicts_table(series, settings.payload_cycle)
+        out["learners_verdicts"] = learners.verdicts_table(series, settings.payload_cycle, compute)
     return out, checked + payload_checked
 
 
@@ -111,7 +114,8 @@ def reproduce(
             f"{len(sweep.failures)} of {len(specs)} runs failed:\n" + "\n".join(sweep.failures)
         )
     series = collect(sweep.records)
-    table_set, checked = _tables(series, settings, residuals.training())
+    compute = learners.compute_p99(settings) if settings.learners else None
+    table_set, checked = _tables(series, settings, residuals.training(), compute)
     for name, table in table_set.items():
         table.write(out / name)
     atomic_write_text(out / "per_cycle.csv", tables.csv_text(tables.per_cycle_rows(series)))

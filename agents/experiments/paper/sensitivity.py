@@ -337,7 +337,8 @@ def claims_figure(
     labels = [c.claim if len(c.claim) < 70 else c.claim[:67] + "..." for c in first]
     ax.set_yticks(range(len(first)), labels, fontsize=7)
     ax.set_xlabel(xlabel, fontsize=8)
-    ax.set_title(f"{title}: blue holds, orange (✗) fails; margin in the claim's unit", fontsize=8)
+    key = "blue holds, orange (✗) fails; margin in the claim's unit"
+    ax.set_title(f"{title}\n{key}", fontsize=8)  # two lines: a few columns are narrow
     return save_figure(fig, path)
 
 
