@@ -70,10 +70,10 @@ def _held_out(agent: str, condition: str, clock: bool = True) -> CycleMetrics:
 @pytest.mark.parametrize("condition", ["Tc 6 s", "payload 1 kg", "circle"])
 @pytest.mark.parametrize("policy", ["residual_ff", "residual_pd"])
 def test_full_residual_stays_ahead_of_its_base(policy: str, condition: str) -> None:
-    """Measured (avg joint deg from the encoders, residual vs base): over FF 0.561 vs 1.269
-    (Tc 6 s), 0.604 vs 1.291 (1 kg), 0.879 vs 1.177 (circle); over PD 0.647 vs 2.333, 0.551 vs
-    2.155, 0.543 vs 1.455. Ahead, by about as much as on the training conditions (0.564 vs
-    1.258 over FF) except over FF on the circle (a quarter of FF's error removed)."""
+    """Measured (avg joint deg from the encoders, residual vs base): over FF 0.590 vs 1.289
+    (Tc 6 s), 0.631 vs 1.310 (1 kg), 0.835 vs 1.184 (circle); over PD 0.678 vs 2.339, 0.545 vs
+    2.162, 0.481 vs 1.460. Ahead, by about as much as on the training conditions (0.590 vs
+    1.277 over FF) except over FF on the circle (under a third of FF's error removed)."""
     residual, base = _held_out(policy, condition), _held_out(BASE[policy], condition)
     assert residual.rms_joint_deg_avg < 0.8 * base.rms_joint_deg_avg
     assert residual.rms_task_mm_avg < 0.8 * base.rms_task_mm_avg
@@ -81,7 +81,7 @@ def test_full_residual_stays_ahead_of_its_base(policy: str, condition: str) -> N
 
 @pytest.mark.parametrize("condition", ["Tc 6 s", "payload 1 kg", "circle"])
 def test_reference_only_residual_beats_ff_on_the_paper_plant(condition: str) -> None:
-    """Measured: 0.655 vs 1.269 deg at Tc 6 s, 0.684 vs 1.291 under 1 kg, 1.107 vs 1.177 deg
+    """Measured: 0.672 vs 1.289 deg at Tc 6 s, 0.715 vs 1.310 under 1 kg, 1.071 vs 1.184 deg
     on the circle: the feedforward correction it learned carries over on the plant it learned
     it on."""
     residual, ff = _held_out("residual_ff_reference", condition), _held_out("ff", condition)
@@ -89,20 +89,21 @@ def test_reference_only_residual_beats_ff_on_the_paper_plant(condition: str) -> 
     assert residual.rms_task_mm_avg < ff.rms_task_mm_avg
 
 
-def test_on_the_ideal_plant_the_reference_only_policy_hurts_and_the_full_one_helps() -> None:
-    """Against the residual, in part: on the ideal plant FF alone tracks at 0.297 deg / 2.41 mm
-    and the reference-only policy at 0.512 / 4.30: the feedforward it learned corrects the paper
-    plant's friction and dead zone, which the ideal plant lacks. The full policy over FF, which
-    also sees the tracking error, still helps there (0.255 / 2.19), though by 14 % instead of
-    the 55 % it removes on its own plant; the policy over PD beats PD by far (0.232 vs 1.185
-    deg), since most of what it adds is the gravity compensation PD lacks on either plant."""
+def test_on_the_ideal_plant_the_reference_only_policy_hurts_and_the_full_one_no_longer_helps() -> None:
+    """Against the residual: on the ideal plant FF alone tracks at 0.294 deg / 2.39 mm and the
+    reference-only policy at 0.504 / 4.20: the feedforward it learned corrects the paper plant's
+    friction and dead zone, which the ideal plant lacks. The full policy over FF, which also
+    sees the tracking error, no longer helps there: 0.289 deg (2 % below FF, where it removes
+    54 % on its own plant) and 2.74 mm (15 % above FF). The policy over PD beats PD by far
+    (0.319 vs 1.170 deg), since most of what it adds is the gravity compensation PD lacks on
+    either plant. (The policies trained on the earlier default preset helped FF there by 14 %.)"""
     ff = _held_out("ff", "ideal plant")
     reference_only = _held_out("residual_ff_reference", "ideal plant")
     full = _held_out("residual_ff", "ideal plant")
     assert reference_only.rms_joint_deg_avg > 1.3 * ff.rms_joint_deg_avg
     assert reference_only.rms_task_mm_avg > 1.3 * ff.rms_task_mm_avg
-    assert full.rms_joint_deg_avg < 0.95 * ff.rms_joint_deg_avg
-    assert full.rms_joint_deg_avg > 0.6 * ff.rms_joint_deg_avg  # far from the 0.46 at home
+    assert abs(full.rms_joint_deg_avg - ff.rms_joint_deg_avg) < 0.1 * ff.rms_joint_deg_avg
+    assert full.rms_task_mm_avg > ff.rms_task_mm_avg  # at home its error is 0.46 of FF's
     over_pd, pd = _held_out("residual_pd", "ideal plant"), _held_out("pd", "ideal plant")
     assert over_pd.rms_joint_deg_avg < 0.5 * pd.rms_joint_deg_avg
 
@@ -110,7 +111,7 @@ def test_on_the_ideal_plant_the_reference_only_policy_hurts_and_the_full_one_hel
 def test_at_another_period_the_clock_of_the_conditions_helps() -> None:
     """Without the conditions the policy's phase runs at the trained 8 s cycle: it warns when
     the observed reference departs from the trained one, and tracks worse (measured in cycle 0:
-    0.721 instead of 0.693 deg for the reference-only policy, 0.606 instead of 0.602 over FF;
+    0.704 instead of 0.672 deg for the reference-only policy, 0.601 instead of 0.590 over FF;
     the phase drifts further every cycle)."""
     for policy in ("residual_ff_reference", "residual_ff"):
         own_clock = _held_out(policy, "Tc 6 s", clock=False)
@@ -118,12 +119,12 @@ def test_at_another_period_the_clock_of_the_conditions_helps() -> None:
 
 
 def test_under_its_training_conditions_the_policy_runs_without_warning() -> None:
-    """And it tracks as measured: 0.564 deg and 3.82 mm from the encoders over FF's 1.258 deg
-    (0.605 deg and 4.06 mm of the true link state)."""
+    """And it tracks as measured: 0.590 deg and 3.98 mm from the encoders over FF's 1.277 deg
+    (0.633 deg and 4.23 mm of the true link state)."""
     residual, messages = _run("residual_ff", FIG8, (("Tc", 8.0),), False)
     conditioned, messages_too = _run("residual_ff", FIG8, (("Tc", 8.0), ("payload_kg", 0.0)), True)
     assert messages == messages_too == ()
-    assert residual.rms_joint_deg_avg == pytest.approx(0.564, abs=0.01)
-    assert residual.rms_task_mm_avg == pytest.approx(3.82, abs=0.05)
-    assert residual.rms_joint_deg_link_avg == pytest.approx(0.605, abs=0.01)
+    assert residual.rms_joint_deg_avg == pytest.approx(0.590, abs=0.01)
+    assert residual.rms_task_mm_avg == pytest.approx(3.98, abs=0.05)
+    assert residual.rms_joint_deg_link_avg == pytest.approx(0.633, abs=0.01)
     assert conditioned == residual
