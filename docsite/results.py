@@ -53,8 +53,10 @@ RESULT_PAGES: tuple[ResultPage, ...] = (
                "identifiability` from the fits of `crs-gym calibrate --identification` "
                "(`results/identifiability/fits/`)."),
     ResultPage("reproduction/calibration.md", "results/calibration/report.md",
-               "Calibration report", "`results/calibration/report.md`, written by "
-               "`crs-gym calibrate`."),
+               "Calibration report (the earlier default)", "`results/calibration/report.md`, "
+               "written by `crs-gym calibrate` for the earlier default, the `friction` "
+               "identification; the shipped `paper` preset's fit is "
+               "`results/identifiability/fits/presliding.md`."),
     ResultPage("reproduction/refit.md", "results/calibration/refit_encoders_nominal.md",
                "Re-identification from the encoders",
                "`results/calibration/refit_encoders_nominal.md`."),

@@ -89,7 +89,7 @@ def test_reference_only_residual_beats_ff_on_the_paper_plant(condition: str) -> 
     assert residual.rms_task_mm_avg < ff.rms_task_mm_avg
 
 
-def test_on_the_ideal_plant_the_reference_only_policy_hurts_and_the_full_one_no_longer_helps() -> None:
+def test_on_the_ideal_plant_the_reference_only_policy_hurts_the_full_one_no_longer_helps() -> None:
     """Against the residual: on the ideal plant FF alone tracks at 0.294 deg / 2.39 mm and the
     reference-only policy at 0.504 / 4.20: the feedforward it learned corrects the paper plant's
     friction and dead zone, which the ideal plant lacks. The full policy over FF, which also
