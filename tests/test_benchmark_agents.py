@@ -42,3 +42,9 @@ def test_the_p99_is_a_burst_step_and_the_median_the_chunks_mean() -> None:
     assert plain.agent_p99_us < 0.5e6 * BURST_S and plain.agent_median_us < bursty.agent_median_us
     # the env step is the same work for both: the chunk less the agent's calls
     assert plain.env_median_us > 0 and bursty.total_median_us > plain.total_median_us
+
+
+def test_the_env_kwargs_reach_the_env() -> None:
+    # Tc 2 s: a 1 s lead-in and one 2 s cycle are 3,000 steps, 200 of them the warm-up
+    (timing,) = benchmark_agents([("pd", "pd", {})], env_kwargs={"Tc": 2.0, "plant": "ideal"})
+    assert timing.steps == 2800 and timing.chunks == 6

@@ -78,9 +78,16 @@ class StepTiming:
 class _Episode:
     """One agent's episode, advanced a chunk at a time."""
 
-    def __init__(self, name: str, options: dict[str, Any], env_id: str, n_cycles: int) -> None:
-        self.agent = build_agent(name, env_id, None, **options)
-        self.env = make_env(env_id, n_cycles)
+    def __init__(
+        self,
+        name: str,
+        options: dict[str, Any],
+        env_id: str,
+        n_cycles: int,
+        env_kwargs: dict[str, Any] | None = None,
+    ) -> None:
+        self.agent = build_agent(name, env_id, env_kwargs, **options)
+        self.env = make_env(env_id, n_cycles, env_kwargs)
         self.obs, _ = self.env.reset(seed=0)
         self.agent.reset(self.obs)
         self.done = False
@@ -148,6 +155,7 @@ def benchmark_agents(
     env_id: str = DEFAULT_ENV_ID,
     n_cycles: int = 1,
     chunk: int = CHUNK,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> list[StepTiming]:
     """Every case's episode of ``n_cycles`` cycles, the cases in turn a chunk at a time.
 
@@ -155,6 +163,7 @@ def benchmark_agents(
     :param env_id: env to run on.
     :param n_cycles: trajectory cycles per case (the lead-in is run and timed too).
     :param chunk: steps per timed chunk.
+    :param env_kwargs: the env's further ``gym.make`` arguments (its plant, Tc, ...).
     :raises ValueError: for a chunk below 1.
     """
     if chunk < 1:
@@ -163,7 +172,7 @@ def benchmark_agents(
     episodes: list[_Episode] = []
     try:
         for _, name, options in cases:
-            episodes.append(_Episode(name, options, env_id, n_cycles))
+            episodes.append(_Episode(name, options, env_id, n_cycles, env_kwargs))
         while not all(e.done for e in episodes):
             for e in episodes:
                 if not e.done:

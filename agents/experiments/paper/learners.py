@@ -81,8 +81,9 @@ COMPUTE = "compute per control step, p99 (µs, RBD, one cycle)"
 
 def compute_p99(settings: Settings) -> dict[str, float]:
     """Each learner's p99 CPU time (µs) of ``act`` + ``observe`` per control step, keyed by its
-    table name: RBD initialisation, the experiment's gains (and LWPR-FF's options), one
-    figure-8 cycle of ``settings.env_id``, both timed side by side (module docstring)."""
+    table name: RBD initialisation, the experiment's gains (and LWPR-FF's options), one cycle
+    of the experiment's env (its id and kwargs, the plant included), both timed side by side
+    (module docstring)."""
     from agents.experiments.benchmark import benchmark_agents  # the runs do not need it
 
     gains = dict(settings.gains or {})
@@ -90,7 +91,8 @@ def compute_p99(settings: Settings) -> dict[str, float]:
         (name, agent, {"init": "rbd", **gains} | (settings.lwpr_ff if prefix == "lwpr" else {}))
         for prefix, (agent, name) in LEARNERS.items()
     ]
-    return {r.label: r.agent_p99_us for r in benchmark_agents(cases, settings.env_id, 1)}
+    timings = benchmark_agents(cases, settings.env_id, 1, env_kwargs=settings.run_env_kwargs)
+    return {r.label: r.agent_p99_us for r in timings}
 
 
 def plan_learners(settings: Settings, seed: int, lwpr_runs: Sequence[RunSpec]) -> list[RunSpec]:
