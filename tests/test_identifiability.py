@@ -224,12 +224,12 @@ def test_a_small_map_runs_end_to_end(tmp_path: Path) -> None:
     items = [read_identified("paper"), read_identified(alternative)]
     small = Settings(cycles=2, fixed_cycles=1, seeds=(0,), babble_points=100)
     checked = run_identifiability(items, small, tmp_path / "map", workers=2)
-    assert set(checked) == {"friction", "compliance"}
+    assert set(checked) == {"presliding", "compliance"}
     out = tmp_path / "map"
     with (out / "claims.csv").open() as f:
         rows = list(csv.DictReader(f))
-    assert len(rows) == 2 * len(checked["friction"])
-    assert {r["identification"] for r in rows} == {"friction", "compliance"}
+    assert len(rows) == 2 * len(checked["presliding"])
+    assert {r["identification"] for r in rows} == {"presliding", "compliance"}
     for name in ("claims.png", "curves.png"):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "It selects `" in (out / "identifiability.md").read_text()
