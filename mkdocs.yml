@@ -64,7 +64,8 @@ nav:
       - Identifiability: reproduction/identifiability.md
       - Sensitivity: reproduction/sensitivity.md
       - Sensitivity variants: reproduction/sensitivity-variants.md
-      - Calibration: reproduction/calibration.md
+      - The preset's fit: reproduction/preset-fit.md
+      - Calibration (earlier default): reproduction/calibration.md
       - Re-identification: reproduction/refit.md
       - Motor babbling's model: reproduction/babbling-model.md
   - Benchmarks:

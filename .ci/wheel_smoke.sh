@@ -4,8 +4,8 @@
 # `crs-gym evaluate`.
 #
 # Usage: wheel_smoke.sh [PYTHON [TEST_FILE...]]. PYTHON makes the venv (default: python); each
-# TEST_FILE (a path under tests/) then runs against the installed wheel with pytest alone (no
-# extras), from a copy of tests/ outside the checkout, so the checkout cannot stand in for it.
+# TEST_FILE (a path under tests/) then runs against the installed wheel with pytest alone (and
+# pytest-xdist, which the project's pytest options use; no extras), from a copy of tests/ outside the checkout, so the checkout cannot stand in for it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 repo="$PWD"
@@ -50,7 +50,7 @@ PY
 grep -q '"rms_joint_deg_avg"' "$work/ff.json"
 echo "wheel: crs-gym evaluate --agent ff --cycles 1 works outside the checkout"
 if [ "$#" -gt 0 ]; then
-  "$work/venv/bin/pip" install -q pytest
+  "$work/venv/bin/pip" install -q pytest pytest-xdist
   cp -r "$repo/tests" "$work/elsewhere/tests"
   "$work/venv/bin/python" -m pytest -q -p no:cacheprovider -c "$repo/pyproject.toml" \
     --rootdir "$work/elsewhere" "$@"

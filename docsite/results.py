@@ -52,6 +52,10 @@ RESULT_PAGES: tuple[ResultPage, ...] = (
                "`results/identifiability/identifiability.md`, written by `crs-gym "
                "identifiability` from the fits of `crs-gym calibrate --identification` "
                "(`results/identifiability/fits/`)."),
+    ResultPage("reproduction/preset-fit.md", "results/identifiability/fits/presliding.md",
+               "The shipped preset's fit (`presliding`)",
+               "`results/identifiability/fits/presliding.md`, written by `crs-gym calibrate "
+               "--identification presliding`; the `paper` preset is this fit."),
     ResultPage("reproduction/calibration.md", "results/calibration/report.md",
                "Calibration report (the earlier default)", "`results/calibration/report.md`, "
                "written by `crs-gym calibrate` for the earlier default, the `friction` "

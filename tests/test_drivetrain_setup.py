@@ -38,12 +38,33 @@ def test_the_flexspline_bound_is_k_dt2_over_the_two_inertias() -> None:
     dtr.check_stable(_values(stiffness=0.99e6), A460_MOTOR, 5e-4, link)
 
 
+def test_the_flexspline_bound_is_computed_in_double_precision_at_its_edge() -> None:
+    # A single-precision link inertia counts as the double it stands for: the bound below is
+    # written out in float64, and a stiffness a part in 1e12 either side of it decides.
+    link = np.full(3, 0.3, dtype=np.float32)
+    bound = 1.0 / ((1.0 / J_A + 1.0 / float(np.float32(0.3))) * 1e-3**2)
+    dtr.check_stable(_values(stiffness=bound * (1 - 1e-12)), A460_MOTOR, 1e-3, link)
+    with pytest.raises(ValueError, match=r"^stiffness="):
+        dtr.check_stable(_values(stiffness=bound * (1 + 1e-12)), A460_MOTOR, 1e-3, link)
+
+
+def test_the_drivetrain_checks_its_bound_with_the_link_inertia_it_is_given() -> None:
+    # 2.5e5 N m/rad passes the rotor-side bound (5e5) but not the one with a 0.5 kg m^2 link.
+    dtr.Drivetrain(_values(stiffness=2.5e5), A460_MOTOR, 1e-3)
+    with pytest.raises(ValueError, match=r"^stiffness=\[250000\.0, .*\(and the link's\)"):
+        dtr.Drivetrain(_values(stiffness=2.5e5), A460_MOTOR, 1e-3, link_inertia=np.full(3, 0.5))
+
+
 def test_the_bristle_damping_bound_is_sigma1_n2_dt_over_j_a() -> None:
     # sigma1 N^2 dt / J_a < 1: sigma1 < 0.5 / (1e4 * 1e-3) = 0.05 N m s/rad.
     dtr.check_stable(_values(lugre_sigma1=0.049), A460_MOTOR, 1e-3)
     message = r"^lugre_sigma1=\[0\.05, 0\.05, 0\.05\] is too large .* keep it below \[0\.05, "
     with pytest.raises(ValueError, match=message):
         dtr.check_stable(_values(lugre_sigma1=0.05), A460_MOTOR, 1e-3)
+    # At 3 ms the bound is 0.5 / (1e4 * 3e-3) = 1/60, given to six decimals.
+    message = r"stable 3 ms step .* keep it below \[0\.016667, 0\.016667, 0\.016667\]$"
+    with pytest.raises(ValueError, match=message):
+        dtr.check_stable(_values(lugre_sigma1=0.02), A460_MOTOR, 3e-3)
 
 
 def test_a_compliant_joint_needs_a_rotor_and_a_rigid_one_does_not() -> None:
@@ -51,6 +72,8 @@ def test_a_compliant_joint_needs_a_rotor_and_a_rigid_one_does_not() -> None:
     message = r"^a compliant joint \(stiffness > 0\) needs a rotor inertia J_rotor > 0$"
     with pytest.raises(ValueError, match=message):
         dtr.check_stable(_values(stiffness=1e3), no_rotor, 1e-3)
+    with pytest.raises(ValueError, match=message):  # any stiffness above zero, however small
+        dtr.check_stable(_values(stiffness=0.5), no_rotor, 1e-3)
     # Rigid and without bristle damping, no bound applies (both limits are then 0).
     dtr.check_stable(_values(), no_rotor, 1e-3)
 
@@ -68,6 +91,7 @@ def test_the_parameters_go_to_their_rows_of_the_given_storage() -> None:
     # Then J_a, L and dt.
     np.testing.assert_allclose(params[len(names) :], [[J_A] * 3, [2.5e-3] * 3, [1e-3] * 3])
     assert train.compliant and not dtr.Drivetrain(_values(), A460_MOTOR, 1e-3).compliant
+    assert dtr.Drivetrain(_values(stiffness=0.5), A460_MOTOR, 1e-3).compliant
     fresh = dtr.Drivetrain(_values(), A460_MOTOR, 1e-3)
     assert fresh.params.shape == (dtr.N_PARAM_ROWS, 3)
     assert fresh.state.shape == (len(dtr.STATE), 3) and fresh.out.shape == (len(dtr.OUT), 3)

@@ -22,6 +22,7 @@ from agents.experiments.paper.sensitivity import (
     sensitivity_plan,
     sensitivity_table,
     table1_residuals,
+    table1_table,
     variant_settings,
 )
 from agents.experiments.runspec import RunSpec
@@ -116,6 +117,14 @@ def test_the_grid_says_which_variant_leaves_table1() -> None:
     assert rows[0][1:] == ["+0% (fits)", "**+19% (leaves Table 1)**"]
     assert rows[0][0].startswith("Table 1: the largest of the six residuals")
     assert len(rows) == len(checked["a"]) + 2
+    own = table1_table(table1, ["a", "b"])
+    assert own.header[1:4] == ["FF 1 (deg)", "FF 2 (deg)", "FF 3 (deg)"]
+    paper_row = ["Table 1 (the paper)", "1.75", "0.88", "1.51", "1.82", "1.05", "1.78", ""]
+    assert own.rows[0] == paper_row
+    assert own.rows[1][1:] == ["1.750 (+0%)", "0.880 (+0%)", "1.510 (+0%)", "1.820 (+0%)",
+                               "1.050 (+0%)", "1.780 (+0%)", "yes"]  # fmt: skip
+    # b's FF is the paper's CT (and the reverse): FF 2 reads 1.05, 19 % above 0.88.
+    assert own.rows[2][1:3] == ["1.820 (+4%)", "1.050 (+19%)"] and own.rows[2][-1] == "**no**"
 
 
 def test_the_command_rejects_unknown_variants_and_bad_outputs(tmp_path, capsys) -> None:
@@ -138,6 +147,8 @@ def test_a_small_study_runs_end_to_end(tmp_path: Path) -> None:
     assert table.count("\n") == 19 + 4  # header, rule, Table 1's fit, 19 claims, the count
     assert table.splitlines()[2].startswith("| Table 1: the largest of the six residuals")
     assert (tmp_path / "sensitivity.png").stat().st_size > 0
+    own = (tmp_path / "table1.md").read_text().splitlines()  # header, rule, the paper, 2 variants
+    assert len(own) == 5 and [r.split(" | ")[0] for r in own[3:]] == ["| default", "| no-delay"]
     records = [json.loads(p.read_text()) for p in (tmp_path / "runs").glob("*.json")]
     assert len(records) == 12
     plants = {json.dumps(r["description"]["env_kwargs"]["plant"]) for r in records}

@@ -1,6 +1,6 @@
 """Reproduce the paper's Sec. 5.3 experiments (Tables 1-2, Figs. 1-3) on the simulated arm.
 
-    crs-gym reproduce --quick          # about a minute of runs: 1 seed, 10 cycles
+    crs-gym reproduce --quick          # about two minutes of runs: 1 seed, 10 cycles
     crs-gym reproduce                  # the full run: 3 seeds, 50 cycles
     crs-gym reproduce --resume         # reuse the runs an interrupted one saved
     crs-gym reproduce --plant ideal    # on another plant (a preset or a plant .json)

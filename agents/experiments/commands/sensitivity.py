@@ -7,8 +7,9 @@
 Runs PD, FF, CT and LWPR-FF (RBD, gravity, MB) for every variant of
 :data:`agents.experiments.paper.sensitivity.VARIANTS` (the defaults, the learner's unstated
 choices, the task's sizes, each plant effect switched off) in one sweep, and writes
-``sensitivity.md/.csv`` (claim x variant: holds or not, with the margin), ``variants.md/.csv``
-and ``sensitivity.png`` to ``--out`` (default ``results/sensitivity`` or
+``sensitivity.md/.csv`` (claim x variant: holds or not, with the margin), ``table1.md/.csv``
+(each variant's own Table 1: a plant variant is not re-fitted, so this says whether it still
+fits), ``variants.md/.csv`` and ``sensitivity.png`` to ``--out`` (default ``results/sensitivity`` or
 ``results/quick/sensitivity``).
 """
 
@@ -71,7 +72,7 @@ def _handle(args: argparse.Namespace) -> int:
     if "default" in checked:
         for claim, names in flips(checked).items():
             print(f"{claim}: outcome changes under {', '.join(names)}")
-    print(f"results in {out}/ (sensitivity.md, sensitivity.png)")
+    print(f"results in {out}/ (sensitivity.md, table1.md, sensitivity.png)")
     return 0
 
 

@@ -258,6 +258,21 @@ def table1_residuals(series: dict[str, Series]) -> list[float]:
             for k in ("ff", "ct") for j in range(3)]  # fmt: skip
 
 
+def table1_table(table1: Mapping[str, Sequence[float]], names: Sequence[str]) -> Table:
+    """Each of ``names``' own Table 1 (:func:`table1_residuals`, the paper's Table 1 beside):
+    FF and CT per joint in degrees with the residual, and whether all six stay within
+    :data:`TABLE1_TOLERANCE`."""
+    targets = [paper.TABLE1[k][j] for k in ("ff", "ct") for j in range(3)]
+    header = ["variant", *(f"{k.upper()} {j + 1} (deg)" for k in ("ff", "ct") for j in range(3))]
+    rows = [["Table 1 (the paper)", *(f"{t:.2f}" for t in targets), ""]]
+    for name in names:
+        pairs = zip(targets, table1[name], strict=True)
+        cells = [f"{t * (1 + r):.3f} ({r:+.0%})" for t, r in pairs]
+        fits = max(abs(r) for r in table1[name]) <= TABLE1_TOLERANCE
+        rows.append([name, *cells, "yes" if fits else "**no**"])
+    return Table([*header, f"fits (within ±{TABLE1_TOLERANCE:.0%})"], rows)
+
+
 def _table1_cell(residuals: Sequence[float]) -> str:
     worst = max(residuals, key=abs)
     if abs(worst) <= TABLE1_TOLERANCE:
@@ -352,7 +367,8 @@ def run_sensitivity(
     resume: bool = False,
 ) -> dict[str, list[Claim]]:
     """Run every variant's runs in one sweep into ``out`` and write ``sensitivity.md/.csv``,
-    ``variants.md/.csv`` and ``sensitivity.png``.
+    ``table1.md/.csv`` (each variant's own Table 1), ``variants.md/.csv`` and
+    ``sensitivity.png``.
 
     :return: variant name -> its checked claims.
     :raises RuntimeError: naming the runs that failed, after the rest finished and were saved.
@@ -361,6 +377,7 @@ def run_sensitivity(
     checked = {name: claims(series) for name, series in series_by.items()}
     table1 = {name: table1_residuals(series) for name, series in series_by.items()}
     sensitivity_table(checked, variants, table1).write(out / "sensitivity")
+    table1_table(table1, [v.name for v in variants if v.name in table1]).write(out / "table1")
     variants_table(variants).write(out / "variants")
     sensitivity_figure(checked, variants, out / "sensitivity.png")
     return checked
