@@ -44,15 +44,19 @@ PAYLOAD_RADIUS = 0.03
 MAX_PAYLOAD_KG = 10.0
 
 
+#: NumPy's kinds of real numbers: signed and unsigned integers and floats (not ``"b"``, bool).
+_REAL_KINDS = ("i", "u", "f")
+
+
 def _reals(values: NDArray[np.generic]) -> NDArray[np.float64] | None:
     """``values`` as float64 if every element is a real number (not a string, not a bool), else
     None."""
-    kind = values.dtype.kind
-    if kind == "O":
+    if values.dtype.kind == "O":
         real = all(isinstance(v, (int, float, np.integer, np.floating))
                    and not isinstance(v, bool) for v in values.ravel())  # fmt: skip
-        kind = "f" if real else "O"
-    return values.astype(np.float64) if kind in "iuf" else None
+    else:
+        real = values.dtype.kind in _REAL_KINDS
+    return np.asarray(values, dtype=np.float64) if real else None
 
 
 def load_arm(cid: int, urdf: str | Path = TRUE_URDF) -> tuple[int, list[int], int]:

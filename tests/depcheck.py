@@ -9,7 +9,8 @@ Reads every ``.py`` file as text (nothing is imported or run) and reports, one l
   the extra when the package is missing), or a project module of ``MODULES`` imported directly;
 - ``agents.optional.EXTRAS`` naming an extra that does not declare the package;
 - a declared dependency that nothing imports (or, for a command-line tool, that nothing runs;
-  for a MkDocs theme or plugin, that ``mkdocs.yml`` does not name).
+  for a MkDocs theme or plugin, that ``mkdocs.yml`` does not name; for a pytest plugin, that
+  pytest's ``addopts`` does not use).
 
 The documentation tooling (``docsite/``) may import the core dependencies and the ``docs`` extra.
 
@@ -46,6 +47,9 @@ TOOLS = {"ruff": "ruff", "import-linter": "lint-imports", "mypy": "mypy", "mkdoc
 #: Declared dependencies that ``mkdocs.yml`` loads by name (the theme, a plugin), and the text
 #: that must appear in it for them to count as used.
 CONFIGURED = {"mkdocs-material": "name: material", "mkdocstrings": "- mkdocstrings"}
+#: Declared pytest plugins, and the option that pytest's ``addopts`` in ``pyproject.toml`` must
+#: give for them to count as used.
+PYTEST_OPTIONS = {"pytest-xdist": "-n"}
 #: Import names whose distribution's metadata does not list them (cmeel wheels install their
 #: packages under a prefix that ``packages_distributions`` does not see).
 PROVIDED_BY = {"pinocchio": "pin"}
@@ -198,6 +202,9 @@ def problems(root: Path) -> list[str]:
     mkdocs_yml = root / "mkdocs.yml"
     config_text = mkdocs_yml.read_text() if mkdocs_yml.is_file() else ""
     used |= {dist for dist, text in CONFIGURED.items() if text in config_text}
+    pytest_options = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["pytest"]
+    addopts = pytest_options["ini_options"].get("addopts", "").split()
+    used |= {dist for dist, option in PYTEST_OPTIONS.items() if option in addopts}
     for dist in sorted(declared - used):
         command = TOOLS.get(dist)
         if command is None or command not in run_text:

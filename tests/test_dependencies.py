@@ -83,6 +83,16 @@ def test_an_unused_dependency_is_found(copy: Path) -> None:
     ]
 
 
+def test_a_pytest_plugin_the_options_do_not_use_is_found(copy: Path) -> None:
+    pyproject = copy / "pyproject.toml"
+    text = pyproject.read_text()
+    assert " -n 2" in text
+    pyproject.write_text(text.replace(" -n 2", ""))
+    assert problems(copy) == [
+        "pyproject.toml: 'pytest-xdist' is declared but nothing imports or runs it"
+    ]
+
+
 def test_require_names_the_extra_when_the_package_is_missing(monkeypatch) -> None:
     monkeypatch.setitem(optional.EXTRAS, "no_such_package_here", "calibrate")
     with pytest.raises(optional.MissingExtra) as err:

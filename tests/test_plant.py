@@ -249,9 +249,10 @@ def test_a_reset_to_other_than_three_finite_numbers_is_refused_and_changes_nothi
     np.testing.assert_array_equal([[s[0] for s in states], [s[1] for s in states]], before)
 
 
-@pytest.mark.parametrize("kind", [object, int])
+@pytest.mark.parametrize("kind", [object, int, np.uint8])
 def test_a_reset_takes_arrays_of_any_real_numbers(plant, kind) -> None:
-    q, qd = (np.array([1, -1, 2]), np.array([0, 1, -1])) if kind is int else (Q, Q / 2)
+    integers = {int: ([1, -1, 2], [0, 1, -1]), np.uint8: ([1, 0, 2], [0, 1, 3])}
+    q, qd = (np.array(v) for v in integers.get(kind, (Q, Q / 2)))
     plant.reset(q.astype(kind), qd.astype(kind))
     np.testing.assert_array_equal(plant.state, [q, qd])
     states = pb.getJointStates(plant.robot, plant.joints, physicsClientId=plant._cid)
