@@ -64,6 +64,7 @@ nav:
       - Identifiability: reproduction/identifiability.md
       - Sensitivity: reproduction/sensitivity.md
       - Sensitivity variants: reproduction/sensitivity-variants.md
+      - Sensitivity, Table 1: reproduction/sensitivity-table1.md
       - The preset's fit: reproduction/preset-fit.md
       - Calibration (earlier default): reproduction/calibration.md
       - Re-identification: reproduction/refit.md

@@ -14,7 +14,7 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-from numba import njit
+from numba import config, njit
 from numpy.typing import ArrayLike, NDArray
 from scipy import signal
 
@@ -47,7 +47,10 @@ def _sos_step(coefs, z, y):  # type: ignore[no-untyped-def]  # numba types it (_
 def compile_filter() -> None:
     """Compile :func:`_sos_step` for its one signature (or load it from numba's cache), once
     per process, and let numba compile nothing else for it: :class:`Butterworth` passes only
-    that signature's types."""
+    that signature's types. With numba's JIT off (``NUMBA_DISABLE_JIT=1``) it runs as Python
+    and there is nothing to compile."""
+    if config.DISABLE_JIT:
+        return
     _sos_step.compile(_SIGNATURE)
     _sos_step.disable_compile()
 

@@ -42,8 +42,11 @@ RESULT_PAGES: tuple[ResultPage, ...] = (
                "`crs-gym reproduce --plant ideal --out results/ideal`."),
     ResultPage("reproduction/sensitivity.md", "results/sensitivity/sensitivity.md",
                "Sensitivity: the claims under one change", "`results/sensitivity/sensitivity.md`, "
-               "written by `crs-gym sensitivity` (made on the previous version; see *What the "
-               "reproduction shows*)."),
+               "written by `crs-gym sensitivity --cycles 20 --babble-points 20000`."),
+    ResultPage("reproduction/sensitivity-table1.md", "results/sensitivity/table1.md",
+               "Sensitivity: each variant's own Table 1", "`results/sensitivity/table1.md`, "
+               "written by the same run: whether a variant still fits Table 1 (a plant variant "
+               "is not re-fitted)."),
     ResultPage("reproduction/sensitivity-variants.md", "results/sensitivity/variants.md",
                "Sensitivity: the variants", "`results/sensitivity/variants.md`, written by "
                "`crs-gym sensitivity`."),

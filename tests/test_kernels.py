@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -46,3 +48,35 @@ def test_once_compiled_every_entry_point_is_cached_and_nothing_is_said() -> None
     said: list[str] = []
     kernels.compile_kernels(said.append)
     assert said == []
+
+
+def test_with_numbas_jit_off_nothing_is_compiled_and_the_python_kernels_run() -> None:
+    # NUMBA_DISABLE_JIT=1 (a debugger's switch, and the mutation runs'): the kernels are plain
+    # functions, so neither the warm-up nor an entry point's one-signature compile may be
+    # attempted; the env's kernels and the velocity filter (as CT and FF build it) run as
+    # Python. (LWPR's kernels use numba intrinsics, which cannot run uncompiled.)
+    code = (
+        "import gymnasium as gym, numpy as np, crs_gym\n"
+        "from agents.experiments import kernels\n"
+        "from agents.filters import Butterworth\n"
+        "from agents.issgpr import entry\n"
+        "said = []\n"
+        "assert kernels.compile_kernels(said.append) == 0.0 and said == [], said\n"
+        "entry.compile_entry_points()\n"
+        "smooth = Butterworth(20.0, 1e-3, 3)\n"
+        "smooth.reset(np.zeros(3))\n"
+        "out = [smooth(np.ones(3)) for _ in range(200)][-1]\n"
+        "assert np.allclose(out, 1.0, atol=1e-3), out\n"
+        "env = gym.make(crs_gym.ENV_IDS[0])\n"
+        "env.reset(seed=0)\n"
+        "obs = env.step(np.zeros(3, dtype=np.float32))[0]\n"
+        "assert np.isfinite(obs).all()\n"
+        "print('ran as Python')\n"
+    )
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True,
+        timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().endswith("ran as Python")

@@ -110,8 +110,14 @@ def compile_kernels(say: Callable[[str], None] | None = None) -> float:
     """Compile (or load from the cache) every kernel a run uses; returns the seconds it took.
 
     :param say: where the one-line notice goes when something must be compiled (stderr by
-        default); nothing is said when everything is cached.
+        default); nothing is said when everything is cached, or with numba's JIT off
+        (``NUMBA_DISABLE_JIT=1``), when nothing is compiled or warmed: the kernels then run as
+        Python, except LWPR's, whose intrinsics numba cannot run without compiling.
     """
+    from numba import config
+
+    if config.DISABLE_JIT:
+        return 0.0
     missing = missing_from_cache()
     if missing:
         where = os.environ.get("NUMBA_CACHE_DIR", "numba's default cache beside the sources")

@@ -11,7 +11,7 @@ from __future__ import annotations
 import functools
 from typing import Any
 
-from numba import types
+from numba import config, types
 
 from agents.issgpr import kernels
 
@@ -31,7 +31,10 @@ ENTRY_POINTS: tuple[tuple[Any, tuple[Any, ...]], ...] = (
 def compile_entry_points() -> None:
     """Compile (or load from the cache) every entry point for its signature and let numba
     compile nothing else for them. Done once per process (two threads arriving together both
-    compile, which numba serialises; the second finds the work done)."""
+    compile, which numba serialises; the second finds the work done). Nothing to do with
+    numba's JIT off (``NUMBA_DISABLE_JIT=1``: the kernels run as Python)."""
+    if config.DISABLE_JIT:
+        return
     for dispatcher, signature in ENTRY_POINTS:
         dispatcher.compile(signature)
         dispatcher.disable_compile()

@@ -72,8 +72,9 @@ def scalar_loops() -> Iterator[None]:
 
 def compile_entry_points() -> None:
     """Compile (or load from the cache) every entry point for its signature, without the loop
-    vectoriser, and let numba compile nothing else for them. Done once per process."""
-    if _DONE:
+    vectoriser, and let numba compile nothing else for them. Done once per process; nothing
+    to do with numba's JIT off (``NUMBA_DISABLE_JIT=1``: the kernels run as Python)."""
+    if _DONE or config.DISABLE_JIT:
         return
     with scalar_loops():
         if _DONE:  # another thread got here first
