@@ -45,11 +45,11 @@ class CTAgent(Agent):
     ) -> None:
         super().__init__(spec)
         self.model = nominal_model()
-        self.volt_gains = Feedback(kp, kd, spec.n_joints, damp_on_velocity=False)
+        self.volt_gains = Feedback(kp, kd, spec.n_joints)  # its gains only; eq. (7) uses them
         self.velocity = VelocityFilter(cutoff_hz, spec.dt, spec.n_joints)
         self.cutoff_hz = float(cutoff_hz)
-        self.kp_ct: NDArray[np.float64] | None = None  # set by reset()
-        self.kd_ct: NDArray[np.float64] | None = None
+        #: The acceleration gains (Kp, Kd) of eq. (7), set by :meth:`reset`.
+        self.ct_gains: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
     @property
     def config(self) -> dict[str, Any]:
@@ -62,17 +62,18 @@ class CTAgent(Agent):
         motor = self.model.motor
         k = motor.N * motor.Kt / motor.R
         m_jj = np.diag(self.model.mass_matrix(parts["q_d"]))
-        self.kp_ct = k * self.volt_gains.kp / m_jj
-        self.kd_ct = k * (self.volt_gains.kd + motor.Ke * motor.N) / m_jj
+        self.ct_gains = (
+            k * self.volt_gains.kp / m_jj,
+            k * (self.volt_gains.kd + motor.Ke * motor.N) / m_jj,
+        )
         self.velocity.reset(parts)
 
     def act(self, obs: Obs) -> Volts:
         """Eqs. (6)-(7)."""
-        if self.kp_ct is None or self.kd_ct is None:
+        if self.ct_gains is None:
             raise RuntimeError("call reset(obs) before act(): it sets the acceleration gains")
+        kp_ct, kd_ct = self.ct_gains
         parts = split_obs(obs)
         q, qd_f = parts["q"], self.velocity(parts)
-        qdd_r = (
-            parts["qdd_d"] + self.kp_ct * (parts["q_d"] - q) + self.kd_ct * (parts["qd_d"] - qd_f)
-        )
+        qdd_r = parts["qdd_d"] + kp_ct * (parts["q_d"] - q) + kd_ct * (parts["qd_d"] - qd_f)
         return self.clip(self.model.volts(q, qd_f, qdd_r))

@@ -27,7 +27,7 @@ class FFAgent(Agent):
     def __init__(self, spec: ControlSpec, kp: ArrayLike = KP_DEFAULT, kd: ArrayLike = KD_DEFAULT):
         super().__init__(spec)
         self.model = nominal_model()
-        self.feedback = Feedback(kp, kd, spec.n_joints, damp_on_velocity=False)
+        self.feedback = Feedback(kp, kd, spec.n_joints)
 
     @property
     def config(self) -> dict[str, Any]:

@@ -14,9 +14,11 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-from numba import config, njit
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 from scipy import signal
+
+from agents.jit import jit_disabled
 
 Array = NDArray[np.float64]
 
@@ -49,7 +51,7 @@ def compile_filter() -> None:
     per process, and let numba compile nothing else for it: :class:`Butterworth` passes only
     that signature's types. With numba's JIT off (``NUMBA_DISABLE_JIT=1``) it runs as Python
     and there is nothing to compile."""
-    if config.DISABLE_JIT:
+    if jit_disabled():
         return
     _sos_step.compile(_SIGNATURE)
     _sos_step.disable_compile()

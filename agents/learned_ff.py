@@ -223,7 +223,7 @@ class LearnedFFAgent(Agent, Generic[L]):
         if init != "mb" and babble_data is not None:
             raise ValueError(f"babble_data is only used with init='mb', not init={init!r}")
         self._check_mb_settings()
-        self.feedback = Feedback(kp, kd, spec.n_joints, damp_on_velocity=False)
+        self.feedback = Feedback(kp, kd, spec.n_joints)
         self.velocity = VelocityFilter(cutoff_hz, spec.dt, spec.n_joints)
         self.update_every = int(update_every)
         self.cutoff_hz = float(cutoff_hz)

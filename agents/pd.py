@@ -37,7 +37,9 @@ class Feedback:
     ``u_FB = Kp e - Kd qd`` (eq. 2, the independent-joint PD).
     """
 
-    def __init__(self, kp: ArrayLike, kd: ArrayLike, n: int, damp_on_velocity: bool) -> None:
+    def __init__(
+        self, kp: ArrayLike, kd: ArrayLike, n: int, damp_on_velocity: bool = False
+    ) -> None:
         self.kp = _gains(kp, "kp", n)
         self.kd = _gains(kd, "kd", n)
         self.damp_on_velocity = damp_on_velocity

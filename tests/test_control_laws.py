@@ -99,6 +99,14 @@ def test_ct_is_eqs_6_and_7_at_the_measured_state(kd_scale: float) -> None:
     np.testing.assert_allclose(agent.act(obs), expected, rtol=1e-5)
 
 
+def test_ct_needs_a_reset_before_it_acts_and_reports_its_filter() -> None:
+    agent = make_agent("ct", SPEC, cutoff_hz=25)
+    message = r"^call reset\(obs\) before act\(\): it sets the acceleration gains$"
+    with pytest.raises(RuntimeError, match=message):
+        agent.act(_obs())
+    assert agent.config["cutoff_hz"] == 25.0 and isinstance(agent.config["cutoff_hz"], float)
+
+
 def test_every_law_clips_to_the_supply() -> None:
     spec = ControlSpec(dt=1e-3, v_max=np.array([1.0, 2.0, 3.0]))
     big = _obs(q=Q_D - np.array([1.0, -1.0, 1.0]))

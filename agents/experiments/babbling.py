@@ -150,7 +150,7 @@ def collect_babbling(
         n_ramp = round(RAMP_S / spec.dt)
         n_steps = babbling_steps(n_points, spec.dt, sample_every)
         q_t, qd_t, qdd_t = targets(np.arange(n_steps, dtype=np.float64) * spec.dt)
-        feedback = Feedback(kp, kd, spec.n_joints, damp_on_velocity=False)
+        feedback = Feedback(kp, kd, spec.n_joints)
         velocity = VelocityFilter(cutoff_hz, spec.dt, spec.n_joints)
         X = np.zeros((n_points, 3 * spec.n_joints))
         Y = np.zeros((n_points, spec.n_joints))

@@ -114,9 +114,9 @@ def compile_kernels(say: Callable[[str], None] | None = None) -> float:
         (``NUMBA_DISABLE_JIT=1``), when nothing is compiled or warmed: the kernels then run as
         Python, except LWPR's, whose intrinsics numba cannot run without compiling.
     """
-    from numba import config
+    from agents.jit import jit_disabled
 
-    if config.DISABLE_JIT:
+    if jit_disabled():
         return 0.0
     missing = missing_from_cache()
     if missing:

@@ -11,9 +11,10 @@ from __future__ import annotations
 import functools
 from typing import Any
 
-from numba import config, types
+from numba import types
 
 from agents.issgpr import kernels
+from agents.jit import jit_disabled
 
 VEC = types.float64[::1]
 MAT = types.float64[:, ::1]
@@ -33,7 +34,7 @@ def compile_entry_points() -> None:
     compile nothing else for them. Done once per process (two threads arriving together both
     compile, which numba serialises; the second finds the work done). Nothing to do with
     numba's JIT off (``NUMBA_DISABLE_JIT=1``: the kernels run as Python)."""
-    if config.DISABLE_JIT:
+    if jit_disabled():
         return
     for dispatcher, signature in ENTRY_POINTS:
         dispatcher.compile(signature)

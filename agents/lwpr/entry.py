@@ -35,6 +35,7 @@ from typing import Any
 
 from numba import config, types
 
+from agents.jit import jit_disabled
 from agents.lwpr import kernels, prior_kernel
 from agents.lwpr import predict_kernels as pk
 
@@ -74,7 +75,7 @@ def compile_entry_points() -> None:
     """Compile (or load from the cache) every entry point for its signature, without the loop
     vectoriser, and let numba compile nothing else for them. Done once per process; nothing
     to do with numba's JIT off (``NUMBA_DISABLE_JIT=1``: the kernels run as Python)."""
-    if _DONE or config.DISABLE_JIT:
+    if _DONE or jit_disabled():
         return
     with scalar_loops():
         if _DONE:  # another thread got here first
