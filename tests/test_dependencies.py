@@ -83,16 +83,6 @@ def test_an_unused_dependency_is_found(copy: Path) -> None:
     ]
 
 
-def test_a_pytest_plugin_the_options_do_not_use_is_found(copy: Path) -> None:
-    pyproject = copy / "pyproject.toml"
-    text = pyproject.read_text()
-    assert " -n 2" in text
-    pyproject.write_text(text.replace(" -n 2", ""))
-    assert problems(copy) == [
-        "pyproject.toml: 'pytest-xdist' is declared but nothing imports or runs it"
-    ]
-
-
 def test_require_names_the_extra_when_the_package_is_missing(monkeypatch) -> None:
     monkeypatch.setitem(optional.EXTRAS, "no_such_package_here", "calibrate")
     with pytest.raises(optional.MissingExtra) as err:
@@ -140,11 +130,17 @@ def test_train_residual_help_needs_no_rl_extra() -> None:
     assert "--learning-rate LEARNING_RATE" in proc.stdout and "Adam step size" in proc.stdout
 
 
-def test_a_docs_plugin_the_site_does_not_load_is_found(copy: Path) -> None:
-    config = copy / "mkdocs.yml"
+@pytest.mark.parametrize(
+    ("file", "used", "unused", "dist"),
+    [("mkdocs.yml", "- mkdocstrings", "- autorefs", "mkdocstrings"),  # a docs plugin not loaded
+     ("pyproject.toml", " -n 2", "", "pytest-xdist")],  # a pytest plugin whose option is gone
+)  # fmt: skip
+def test_a_plugin_its_configuration_does_not_use_is_found(
+    copy: Path, file: str, used: str, unused: str, dist: str
+) -> None:
+    config = copy / file
     text = config.read_text()
-    assert "- mkdocstrings" in text
-    config.write_text(text.replace("- mkdocstrings", "- autorefs"))
-    assert problems(copy) == [
-        "pyproject.toml: 'mkdocstrings' is declared but nothing imports or runs it"
-    ]
+    assert used in text
+    config.write_text(text.replace(used, unused))
+    unused_line = f"pyproject.toml: {dist!r} is declared but nothing imports or runs it"
+    assert problems(copy) == [unused_line]
